@@ -1,0 +1,415 @@
+"""Typed configuration: dataclass schema, YAML presets, dotted overrides.
+
+The resolved configuration of a run is built in three layers, later ones winning:
+
+1. the dataclass defaults of the schema below;
+2. YAML presets, deep-merged in the order given (each may set any subset of keys);
+3. command-line overrides ``a.b=value``, applied in order.
+
+Every field carries its help text in ``field(metadata={"help": ...})``; :func:`describe`
+lists them for the command line. Unknown keys and ill-typed values raise
+:class:`ConfigError` with one line of text naming the key (and the nearest valid key).
+The result is a frozen dataclass; :func:`save_config` writes it to the run folder.
+
+The machinery is generic: a field whose type is a dataclass is a section (nested
+mapping); leaf types may be ``bool``, ``int``, ``float``, ``str``, ``Literal[...]``,
+``X | None``, ``tuple[T, ...]``, ``tuple[A, B]`` and ``list[T]`` (prefer tuples: lists
+keep a frozen config mutable).
+
+Presets live in ``configs/`` at the repository root (:data:`CONFIG_DIR`). They are not
+part of the installed package, so they are found only in a source checkout (the
+project is installed with ``pip install -e .``); without them the dataclass defaults
+still apply, since ``configs/defaults.yaml`` restates them exactly.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import os
+import tempfile
+import types
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from functools import cache
+from pathlib import Path
+from typing import Any, Literal, Union, get_args, get_origin, get_type_hints
+
+import yaml
+
+CONFIG_DIR = Path(__file__).resolve().parent.parent / "configs"
+"""Folder of YAML presets: ``defaults.yaml`` and ``{kind}/{name}.yaml``."""
+
+
+def _opt(default: Any, doc: str) -> Any:
+    """A leaf field with a default value and its help text."""
+    return field(default=default, metadata={"help": doc})
+
+
+def _section(cls: type, doc: str) -> Any:
+    """A nested section (a dataclass field built by its own defaults) with help text."""
+    return field(default_factory=cls, metadata={"help": doc})
+
+
+# --------------------------------------------------------------------------- schema
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """The environment."""
+
+    name: str = _opt("cliff", "World short name (e.g. cliff, gathering) or Gymnasium id.")
+    obs: str = _opt("vector", 'Observation kind: "vector" or "pixels".')
+    image_size: int = _opt(64, "Side length in pixels of pixel observations.")
+    layout: str | None = _opt(
+        None, "ASCII map text, or a path to a file holding one; null = the world's default."
+    )
+    slip_prob: float = _opt(0.4, "Probability of a random move inside slip cells.")
+    horizon: int | None = _opt(None, "Episode step limit; null = the world's registered default.")
+
+
+@dataclass(frozen=True)
+class TabularConfig:
+    """The tabular Monte Carlo agent."""
+
+    lr: float = _opt(0.05, "Constant step size of the Monte Carlo update.")
+    epsilon: float = _opt(0.3, "Probability of a uniformly random action.")
+    episodes: int = _opt(3000, "Training episodes per seed.")
+    eval_every: int = _opt(50, "Training episodes between greedy evaluations.")
+    eval_episodes: int = _opt(10, "Greedy episodes per evaluation.")
+    final_window: int = _opt(
+        100, "Final performance = mean return of the last N greedy evaluation episodes."
+    )
+
+
+@dataclass(frozen=True)
+class Config:
+    """A whole run."""
+
+    seed: int = _opt(0, "Base random seed.")
+    logdir: str = _opt("logs", "Folder under which run folders are created.")
+    env: EnvConfig = _section(EnvConfig, "The environment.")
+    tabular: TabularConfig = _section(TabularConfig, "The tabular Monte Carlo agent.")
+
+
+# ---------------------------------------------------------------------- machinery
+
+
+class ConfigError(ValueError):
+    """A configuration problem, described in one line of text."""
+
+
+class _Mismatch(Exception):
+    """Internal: a value does not fit a type."""
+
+
+_NULLS = frozenset({"null", "Null", "NULL", "~", "None"})
+
+
+@cache
+def _hints(cls: type) -> dict[str, Any]:
+    """Resolved field types of a dataclass, in declaration order."""
+    hints = get_type_hints(cls)
+    return {f.name: hints[f.name] for f in dataclasses.fields(cls)}
+
+
+def _is_section(tp: Any) -> bool:
+    return isinstance(tp, type) and dataclasses.is_dataclass(tp)
+
+
+def _type_name(tp: Any) -> str:
+    if isinstance(tp, type) and get_origin(tp) is None:
+        return tp.__name__
+    return str(tp).replace("typing.", "")
+
+
+def _all_keys(cls: type, prefix: str = "") -> list[str]:
+    """Every dotted key of a schema: sections and leaves."""
+    keys = []
+    for name, tp in _hints(cls).items():
+        keys.append(prefix + name)
+        if _is_section(tp):
+            keys.extend(_all_keys(tp, f"{prefix}{name}."))
+    return keys
+
+
+def _unknown(key: str, schema: type) -> ConfigError:
+    keys = _all_keys(schema)
+    near = difflib.get_close_matches(key, keys, n=1)
+    if not near:  # e.g. 'lr' -> 'tabular.lr': match on the last part alone
+        leaves = {k.rsplit(".", 1)[-1]: k for k in reversed(keys)}
+        near = [leaves[m] for m in difflib.get_close_matches(key.rsplit(".", 1)[-1], leaves, 1)]
+    hint = f" (did you mean '{near[0]}'?)" if near else ""
+    return ConfigError(f"unknown config key '{key}'{hint}")
+
+
+def _show(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _coerce(value: Any, tp: Any) -> Any:
+    """Check ``value`` against ``tp`` and convert it; raise _Mismatch if it does not fit."""
+    origin, args = get_origin(tp), get_args(tp)
+    if origin in (Union, types.UnionType):
+        if type(None) in args and (value is None or (isinstance(value, str) and value in _NULLS)):
+            return None
+        for arg in args:
+            if arg is not type(None):
+                try:
+                    return _coerce(value, arg)
+                except _Mismatch:
+                    pass
+        raise _Mismatch
+    if origin is Literal:
+        if value in args:
+            return value
+        raise _Mismatch
+    if origin in (tuple, list):
+        if not isinstance(value, list | tuple):
+            raise _Mismatch
+        if origin is tuple and not (len(args) == 2 and args[1] is Ellipsis):
+            if len(value) != len(args):
+                raise _Mismatch
+            return tuple(_coerce(v, a) for v, a in zip(value, args, strict=True))
+        return origin(_coerce(v, args[0]) for v in value) if args else origin(value)
+    return _coerce_scalar(value, tp)
+
+
+def _coerce_scalar(value: Any, tp: Any) -> Any:
+    if tp is bool and isinstance(value, bool):
+        return value
+    if tp is int and isinstance(value, int) and not isinstance(value, bool):
+        return value
+    if tp is float and isinstance(value, int | float) and not isinstance(value, bool):
+        return float(value)
+    if tp is str and isinstance(value, str | int | float | bool):
+        return str(value)
+    if tp is Any or (
+        isinstance(tp, type) and tp not in (bool, int, float, str) and isinstance(value, tp)
+    ):
+        return value
+    raise _Mismatch
+
+
+def _merge(
+    cls: type, data: dict[str, Any], update: Mapping[Any, Any], root: type, prefix: str = ""
+) -> None:
+    """Validate ``update`` against dataclass ``cls`` and deep-merge it into ``data``.
+
+    ``root`` is the top-level schema (for suggestions), ``prefix`` the dotted path of
+    ``cls`` in it. A key holding dots (``tabular.lr: 0.1``) is a path into sections.
+    """
+    for raw_key, value in update.items():
+        name = str(raw_key)
+        if "." in name:
+            name, rest = name.split(".", 1)
+            value = {rest: value}
+        key = prefix + name
+        hints = _hints(cls)
+        tp = hints.get(name)
+        if tp is None or (name != str(raw_key) and not _is_section(tp)):
+            raise _unknown(prefix + str(raw_key), root)
+        if _is_section(tp):
+            if not isinstance(value, Mapping):
+                example = f"{key}.{next(iter(_hints(tp)))}"
+                raise ConfigError(
+                    f"config key '{key}' is a section, not a value (set e.g. '{example}')"
+                )
+            _merge(tp, data[name], value, root, key + ".")
+            continue
+        try:
+            data[name] = _coerce(value, tp)
+        except _Mismatch:
+            raise ConfigError(
+                f"config key '{key}' expects {_type_name(tp)}, got {_show(value)}"
+            ) from None
+
+
+def _build(cls: type, data: Mapping[str, Any]) -> Any:
+    """Construct dataclass ``cls`` from an already validated nested dict."""
+    kwargs = {
+        name: _build(tp, data[name]) if _is_section(tp) else data[name]
+        for name, tp in _hints(cls).items()
+    }
+    return cls(**kwargs)
+
+
+def _read_yaml(path: str | Path) -> Mapping[Any, Any]:
+    """Read a YAML preset file; an empty file is an empty mapping."""
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        reason = getattr(exc, "strerror", None) or str(exc)
+        raise ConfigError(f"cannot read config file '{path}': {reason}") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        reason = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        mark = getattr(exc, "problem_mark", None)
+        where = f" (line {mark.line + 1}, column {mark.column + 1})" if mark else ""
+        raise ConfigError(f"invalid YAML in '{path}': {reason}{where}") from None
+    if data is None:
+        return {}
+    if not isinstance(data, Mapping):
+        raise ConfigError(
+            f"config file '{path}' must hold a mapping at top level, got {type(data).__name__}"
+        )
+    return data
+
+
+def _leaf_type(schema: type, key: str) -> Any:
+    """The type of dotted ``key`` in ``schema``, or None if there is no such key."""
+    cls: Any = schema
+    for name in key.split("."):
+        if not _is_section(cls) or name not in _hints(cls):
+            return None
+        cls = _hints(cls)[name]
+    return cls
+
+
+def _parse_override(override: str, schema: type) -> tuple[str, Any]:
+    """Split ``a.b=value`` on the first '=' and parse the value for the key's type.
+
+    Values for ``str`` fields (and ``str | None``) are kept as the raw text; others
+    are parsed with ``yaml.safe_load``, falling back to the raw text on a YAML error.
+    """
+    key, sep, raw = override.partition("=")
+    key = key.strip()
+    if not sep or not key or "" in key.split("."):
+        raise ConfigError(f"malformed override {_show(override)} (expected key=value)")
+    tp = _leaf_type(schema, key)
+    if tp is str or (get_origin(tp) in (Union, types.UnionType) and str in get_args(tp)):
+        return key, raw
+    try:
+        return key, yaml.safe_load(raw)
+    except yaml.YAMLError:
+        return key, raw
+
+
+def _to_data(value: Any, plain: bool) -> Any:
+    """Sections of a config as nested dicts; with ``plain``, tuples become lists too."""
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return {f.name: _to_data(getattr(value, f.name), plain) for f in dataclasses.fields(value)}
+    if plain and isinstance(value, list | tuple):
+        return [_to_data(v, plain) for v in value]
+    return value
+
+
+# ------------------------------------------------------------------------ public API
+
+
+def config_to_dict(cfg: Any) -> dict[str, Any]:
+    """A config as a plain nested dict (tuples become lists), ready for YAML."""
+    return _to_data(cfg, plain=True)
+
+
+def config_from_dict(d: Mapping[str, Any], schema: type = Config) -> Any:
+    """Build a frozen config from a (possibly partial) nested dict, validating it.
+
+    Keys missing from ``d`` keep their defaults.
+
+    Raises:
+        ConfigError: on an unknown key or an ill-typed value.
+    """
+    if not isinstance(d, Mapping):
+        raise ConfigError(f"config must be a mapping, got {type(d).__name__}")
+    data = _to_data(schema(), plain=False)
+    _merge(schema, data, d, schema)
+    return _build(schema, data)
+
+
+def load_config(
+    presets: Sequence[str | Path] = (), overrides: Sequence[str] = (), schema: type = Config
+) -> Any:
+    """Resolve a config: schema defaults, then YAML presets in order, then overrides in order.
+
+    Args:
+        presets: YAML files; each may set any subset of keys as nested mappings.
+        overrides: ``a.b=value`` strings, split on the first '='; the value is YAML
+            (``0.05``, ``true``, ``null``, ``[1, 2]``), kept as raw text for str fields.
+        schema: the top-level config dataclass.
+
+    Returns:
+        A frozen instance of ``schema``.
+
+    Raises:
+        ConfigError: on any problem, with one line naming the file or key at fault.
+    """
+    data = _to_data(schema(), plain=False)
+    for path in presets:
+        update = _read_yaml(path)
+        try:
+            _merge(schema, data, update, schema)
+        except ConfigError as exc:
+            raise ConfigError(f"{path}: {exc}") from None
+    for override in overrides:
+        key, value = _parse_override(override, schema)
+        _merge(schema, data, {key: value}, schema)
+    return _build(schema, data)
+
+
+def save_config(cfg: Any, path: str | Path) -> None:
+    """Write ``cfg`` as YAML to ``path`` atomically (temp file in the same folder, then
+    ``os.replace``), creating the folder if needed. Multi-line strings use block style."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    text = yaml.dump(config_to_dict(cfg), Dumper=_Dumper, sort_keys=False, allow_unicode=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+class _Dumper(yaml.SafeDumper):
+    """SafeDumper writing multi-line strings (ASCII layouts) as literal blocks."""
+
+
+def _represent_str(dumper: yaml.SafeDumper, value: str) -> yaml.ScalarNode:
+    style = "|" if "\n" in value else None
+    return dumper.represent_scalar("tag:yaml.org,2002:str", value, style=style)
+
+
+_Dumper.add_representer(str, _represent_str)
+
+
+def config_get(cfg: Any, key: str) -> Any:
+    """The value (or section) at dotted ``key``, e.g. ``config_get(cfg, "tabular.lr")``."""
+    value = cfg
+    for name in key.split("."):
+        if not dataclasses.is_dataclass(value) or name not in _hints(type(value)):
+            raise _unknown(key, type(cfg))
+        value = getattr(value, name)
+    return value
+
+
+def describe(cfg_cls: type = Config, prefix: str = "") -> list[tuple[str, str, Any, str]]:
+    """``(dotted key, type name, default, help)`` for every leaf field, for CLI help."""
+    rows = []
+    defaults = cfg_cls()
+    for f in dataclasses.fields(cfg_cls):
+        tp = _hints(cfg_cls)[f.name]
+        if _is_section(tp):
+            rows.extend(describe(tp, f"{prefix}{f.name}."))
+        else:
+            value = getattr(defaults, f.name)
+            rows.append((prefix + f.name, _type_name(tp), value, f.metadata.get("help", "")))
+    return rows
+
+
+def preset_path(kind: str, name: str) -> Path | None:
+    """Path of ``configs/{kind}/{name}.yaml`` if that file exists, else None."""
+    path = CONFIG_DIR / kind / f"{name}.yaml"
+    return path if path.is_file() else None
+
+
+def default_presets(world: str) -> list[Path]:
+    """``[configs/defaults.yaml, configs/world/{world}.yaml]``, each only if it exists."""
+    defaults = CONFIG_DIR / "defaults.yaml"
+    found = [defaults] if defaults.is_file() else []
+    world_preset = preset_path("world", world)
+    return found + ([world_preset] if world_preset else [])

@@ -1,0 +1,131 @@
+"""Transient traps (paper Definitions 1 and 2) and trajectory-level cycle detection."""
+
+from __future__ import annotations
+
+from collections.abc import Hashable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import breadth_first_order, connected_components
+
+
+@dataclass(frozen=True)
+class TrapReport:
+    """Traps of one deterministic policy.
+
+    Attributes:
+        traps: closed SCCs of the policy graph without terminal states (Definition 2),
+            each a frozenset of state indices.
+        transient: the traps some other action could leave (transient traps).
+        reachable: ``(S,)`` bool, the states of the policy graph (Definition 1).
+    """
+
+    traps: tuple[frozenset[int], ...]
+    transient: tuple[frozenset[int], ...]
+    reachable: np.ndarray
+
+    @property
+    def transient_states(self) -> frozenset[int]:
+        """Every state inside some transient trap."""
+        return frozenset().union(*self.transient) if self.transient else frozenset()
+
+    @property
+    def has_transient_trap(self) -> bool:
+        return bool(self.transient)
+
+
+def policy_graph(
+    P: np.ndarray, policy: np.ndarray, start: int | None = None
+) -> tuple[csr_matrix, np.ndarray]:
+    """Policy graph of a deterministic policy (Definition 1).
+
+    Args:
+        P: ``(S, A, S)`` transition probabilities (zero rows at terminal states).
+        policy: ``(S,)`` int action per state.
+        start: start state; the graph holds the states reachable from it. ``None`` keeps
+            every state (the policy drawn over the whole map, as in Fig. 9(a)).
+
+    Returns:
+        adjacency: ``(S, S)`` sparse, edge ``s -> s'`` where ``P[s, policy[s], s'] > 0``
+            (restricted to the reachable states).
+        reachable: ``(S,)`` bool.
+    """
+    num_states = P.shape[0]
+    p_pol = P[np.arange(num_states), np.asarray(policy)]  # (S, S)
+    adjacency = csr_matrix(p_pol > 0)
+    reachable = np.ones(num_states, dtype=bool)
+    if start is not None:
+        order = breadth_first_order(adjacency, start, directed=True, return_predecessors=False)
+        reachable = np.zeros(num_states, dtype=bool)
+        reachable[order] = True
+        keep = csr_matrix(np.diag(reachable.astype(np.int8)))
+        adjacency = keep @ adjacency @ keep
+    return adjacency.astype(bool).tocsr(), reachable
+
+
+def find_traps(
+    P: np.ndarray, policy: np.ndarray, terminal: np.ndarray, start: int | None = None
+) -> TrapReport:
+    """Traps and transient traps of a deterministic policy (Definition 2).
+
+    A trap is a maximal strongly connected component of the policy graph with no edge
+    leaving it and no terminal (goal or death) state in it. It is transient when some state
+    in it has an action (any action) that reaches a state outside it.
+
+    Args:
+        P: ``(S, A, S)`` transition probabilities.
+        policy: ``(S,)`` greedy action per state.
+        terminal: ``(S,)`` bool, states where episodes end.
+        start: start state (policy graph = states reachable from it), or None for all states.
+    """
+    adjacency, reachable = policy_graph(P, policy, start)
+    _, labels = connected_components(adjacency, directed=True, connection="strong")
+    coo = adjacency.tocoo()
+    exits = np.zeros(labels.max() + 1, dtype=bool)  # component has an edge out of it
+    exits[labels[coo.row[labels[coo.row] != labels[coo.col]]]] = True
+    traps, transient = [], []
+    for comp in np.unique(labels[reachable]):
+        members = np.flatnonzero((labels == comp) & reachable)
+        if exits[comp] or terminal[members].any():
+            continue
+        trap = frozenset(int(s) for s in members)
+        traps.append(trap)
+        outside = np.ones(P.shape[0], dtype=bool)
+        outside[members] = False
+        if (P[members][:, :, outside] > 0).any():
+            transient.append(trap)
+    return TrapReport(tuple(traps), tuple(transient), reachable)
+
+
+def detect_cycle(
+    keys: Sequence[Hashable], rewards: Sequence[float], truncated: bool, min_visits: int = 3
+) -> list[Hashable] | None:
+    """Closed cycle at the end of an episode, for worlds without an exact model.
+
+    An episode ends in a closed cycle when it ran into the time limit (``truncated``) and,
+    after its last rewarded step, its final state was visited at least ``min_visits`` times:
+    the agent kept coming back to where it ended without earning anything.
+
+    Args:
+        keys: ``T + 1`` revisit keys ``s_0 .. s_T`` (or ``T``; the last key is the end state).
+        rewards: ``T`` rewards.
+        truncated: whether the episode ended at the time limit.
+        min_visits: visits of the final state in the reward-free tail that make a cycle.
+
+    Returns:
+        The keys of the cycle (from the previous visit of the final state to the end), or
+        None when the episode does not end in one.
+    """
+    if not truncated or not keys:
+        return None
+    rewards = np.asarray(rewards, dtype=np.float64)
+    rewarded = np.flatnonzero(rewards != 0)
+    # key index i is the state after reward i - 1; the tail starts after the last reward.
+    tail_start = int(rewarded[-1]) + 1 if rewarded.size else 0
+    tail = list(keys[tail_start:])
+    final = tail[-1] if tail else None
+    visits = [i for i, key in enumerate(tail) if key == final]
+    if len(visits) < min_visits:
+        return None
+    return tail[visits[-2]:]
