@@ -52,7 +52,7 @@ def test_defaults_yaml_equals_dataclass_defaults():
     assert leaf_keys(raw) == leaf_keys(config_to_dict(Config())), "defaults.yaml misses keys"
 
 
-@pytest.mark.parametrize("world, episodes", [("cliff", 3000), ("gathering", 5000)])
+@pytest.mark.parametrize("world, episodes", [("cliff", 3000), ("gathering", 10000)])
 def test_world_presets(world, episodes):
     presets = default_presets(world)
     assert presets == [CONFIG_DIR / "defaults.yaml", CONFIG_DIR / "world" / f"{world}.yaml"]

@@ -66,13 +66,16 @@ def parse_layout(layout: str | Path) -> list[str]:
     """
     text = str(layout).replace("\\n", "\n")
     if "\n" not in text:
-        if set(text) <= set(LEGEND) | {"/"} and "/" in text:
-            text = text.replace("/", "\n")
-        else:
+        path = Path(text)
+        if path.is_file():
             try:
-                text = Path(text).read_text()
+                text = path.read_text()
             except OSError as err:
                 raise ValueError(f"cannot read layout file '{text}': {err.strerror}") from None
+        elif set(text) <= set(LEGEND) | {"/"}:
+            text = text.replace("/", "\n")
+        else:
+            raise ValueError(f"layout '{text}' is neither a map nor a readable file")
     rows = [row.strip() for row in text.strip().splitlines() if row.strip()]
     if not rows:
         raise ValueError("empty layout")
@@ -168,6 +171,7 @@ class GridWorld(gym.Env):
         self.action_space = spaces.Discrete(4)
         if obs == "vector":
             high = np.array([self.width - 1, self.height - 1] + [1] * len(self.items), np.float32)
+            high = np.maximum(high, 1.0)
             self.observation_space = spaces.Box(np.zeros_like(high), high, dtype=np.float32)
         else:
             self.observation_space = spaces.Box(
