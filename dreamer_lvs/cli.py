@@ -19,7 +19,7 @@ import numpy as np
 import worlds
 from dreamer_lvs import tabular
 from dreamer_lvs.config import Config, ConfigError, default_presets, load_config, save_config
-from dreamer_lvs.io import atomic_write_json, atomic_write_text
+from dreamer_lvs.io import atomic_write_bytes, atomic_write_json, atomic_write_text
 
 
 class UsageError(ValueError):
@@ -144,6 +144,7 @@ def cmd_tabular(args: argparse.Namespace) -> int:
     save_config(cfg, run_dir / "config.yaml")
     results = _run_parallel(jobs, args.jobs or os.cpu_count() or 1, quiet=args.json)
     _write_evals(run_dir, results)
+    _write_policies(run_dir, cfg, results)
     table = []
     for gamma in args.gamma:
         for method in methods:
@@ -189,6 +190,20 @@ def _write_evals(run_dir: Path, results: list[tabular.SeedResult]) -> None:
             lines.append(json.dumps({"method": r.method, "gamma": r.gamma, "seed": r.seed,
                                      **e, "train_return": float(np.mean(window))}))
     atomic_write_text(run_dir / "evals.jsonl", "\n".join(lines) + "\n")
+
+
+def _write_policies(run_dir: Path, cfg: Config, results: list[tabular.SeedResult]) -> None:
+    """``policies/{method}__g{gamma}__s{seed}.png``: each final greedy policy, traps ringed."""
+    import cv2
+
+    env = worlds.make(cfg.env.name, **({"layout": cfg.env.layout} if cfg.env.layout else {}))
+    for r in results:
+        img = cv2.cvtColor(tabular.policy_png(env, r), cv2.COLOR_RGB2BGR)
+        ok, data = cv2.imencode(".png", img)
+        if ok:
+            atomic_write_bytes(run_dir / "policies" / f"{r.method}__g{r.gamma:g}__s{r.seed}.png",
+                               data.tobytes())
+    env.close()
 
 
 def print_table(table: list[dict], cfg: Config) -> None:

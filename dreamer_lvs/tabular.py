@@ -14,6 +14,7 @@ episodes (the definition used everywhere in the project).
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -132,6 +133,8 @@ class SeedResult:
     final: float = 0.0
     final_trap: bool = False
     train_mean: float = 0.0
+    policy: list = field(default_factory=list)
+    final_trap_states: list[int] = field(default_factory=list)
 
     @property
     def trap_evals(self) -> int:
@@ -192,8 +195,31 @@ def run_seed(cfg: Config, method: str, gamma: float, seed: int) -> SeedResult:
             result.eval_returns.extend(returns)
     result.final = final_performance(result.eval_returns, tc.final_window)
     result.final_trap = bool(result.evals[-1]["trap"])
+    policy = agent.greedy_policy(model.num_states)
+    result.policy = policy.tolist()
+    if method != "ta":
+        report = find_traps(model.P, policy, model.terminal, model.start)
+        result.final_trap_states = sorted(report.transient_states)
     result.train_mean = float(np.mean(result.train_returns[-tc.final_window:]))
     return result
+
+
+def policy_png(env, result: SeedResult) -> np.ndarray:
+    """RGB picture of a seed's final greedy policy with its transient traps ringed
+    (Fig. 9(a)); one panel per item layer for Gathering; ta: its policy at t = 0."""
+    grid = env.unwrapped
+    policy = np.asarray(result.policy)
+    policy = policy[0] if policy.ndim == 2 else policy
+    layers = list(itertools.product((0, 1), repeat=len(grid.items)))[:-1] or [()]
+    panels = [grid.policy_picture(policy, result.final_trap_states, flags) for flags in layers]
+    cols = min(4, len(panels))
+    rows = -(-len(panels) // cols)
+    h, w, _ = panels[0].shape
+    img = np.full((rows * (h + 4), cols * (w + 4), 3), 255, np.uint8)
+    for k, panel in enumerate(panels):
+        r, c = divmod(k, cols)
+        img[r * (h + 4):r * (h + 4) + h, c * (w + 4):c * (w + 4) + w] = panel
+    return img
 
 
 def final_performance(eval_returns: list[float], window: int = 100) -> float:

@@ -45,6 +45,8 @@ LEGEND = {
 ACTIONS = ("down", "up", "left", "right")
 # (dx, dy) per action, in the paper's order {down, up, left, right}.
 MOVES = np.array([(0, 1), (0, -1), (-1, 0), (1, 0)], dtype=np.int64)
+CELL_COLORS = {".": (235, 235, 235), "S": (235, 235, 235), "G": (235, 235, 235),
+               "I": (235, 235, 235), "~": (165, 165, 175), "X": (200, 40, 40), "#": (40, 40, 40)}
 LAYOUT_DIR = Path(__file__).resolve().parent / "layouts"
 
 State = tuple[int, ...]
@@ -270,22 +272,32 @@ class GridWorld(gym.Env):
         return frame
 
     def _draw(self, state: State, cell: int = 16) -> np.ndarray:
+        board = self.board(state[2:], cell)
+        ax, ay = state[0] * cell + cell // 2, state[1] * cell + cell // 2
+        cv2.circle(board, (ax, ay), cell // 2 - 1, (30, 80, 220), -1)
         side = max(self.height, self.width) * cell
         img = np.full((side, side, 3), 40, np.uint8)  # outside the map reads as wall
-        oy = (side - self.height * cell) // 2
-        ox = (side - self.width * cell) // 2
-        colors = {".": (235, 235, 235), "S": (235, 235, 235), "G": (235, 235, 235),
-                  "I": (235, 235, 235), "~": (165, 165, 175), "X": (200, 40, 40),
-                  "#": (40, 40, 40)}
+        oy, ox = (side - self.height * cell) // 2, (side - self.width * cell) // 2
+        img[oy:oy + board.shape[0], ox:ox + board.shape[1]] = board
+        return cv2.resize(img, (self.image_size, self.image_size), interpolation=cv2.INTER_AREA)
+
+    def board(self, flags: tuple[int, ...] = (), cell: int = 16) -> np.ndarray:
+        """``(H * cell, W * cell, 3)`` picture of the map without the agent; items whose
+        flag is set (collected) are not drawn."""
+        flags = tuple(flags) or (0,) * len(self.items)
+        img = np.zeros((self.height * cell, self.width * cell, 3), np.uint8)
         for y, x in itertools.product(range(self.height), range(self.width)):
             char = self.cell(x, y)
-            x0, y0 = ox + x * cell, oy + y * cell
-            img[y0:y0 + cell, x0:x0 + cell] = colors[char]
+            x0, y0 = x * cell, y * cell
+            img[y0:y0 + cell, x0:x0 + cell] = CELL_COLORS[char]
             c = (x0 + cell // 2, y0 + cell // 2)
             r = cell // 2 - 2
             if char == "X":
-                cv2.line(img, (x0 + 3, y0 + 3), (x0 + cell - 4, y0 + cell - 4), (255, 220, 220), 2)
-                cv2.line(img, (x0 + cell - 4, y0 + 3), (x0 + 3, y0 + cell - 4), (255, 220, 220), 2)
+                m = max(2, cell // 5)
+                cv2.line(img, (x0 + m, y0 + m), (x0 + cell - m - 1, y0 + cell - m - 1),
+                         (255, 220, 220), max(1, cell // 8))
+                cv2.line(img, (x0 + cell - m - 1, y0 + m), (x0 + m, y0 + cell - m - 1),
+                         (255, 220, 220), max(1, cell // 8))
             elif char == "G":
                 star = [(c[0] + r * np.sin(k * np.pi / 5) * (1 if k % 2 == 0 else 0.45),
                          c[1] - r * np.cos(k * np.pi / 5) * (1 if k % 2 == 0 else 0.45))
@@ -294,13 +306,38 @@ class GridWorld(gym.Env):
             elif char == "S":
                 tri = np.array([(c[0], c[1] - r), (c[0] - r, c[1] + r), (c[0] + r, c[1] + r)])
                 cv2.polylines(img, [tri.astype(np.int32)], True, (120, 120, 120), 1)
-            elif char == "I" and not state[2 + self.item_at[(x, y)]]:
+            elif char == "I" and not flags[self.item_at[(x, y)]]:
                 diamond = np.array([(c[0], c[1] - r), (c[0] + r, c[1]), (c[0], c[1] + r),
                                     (c[0] - r, c[1])])
                 cv2.fillPoly(img, [diamond.astype(np.int32)], (20, 170, 60))
-        ax, ay = ox + state[0] * cell + cell // 2, oy + state[1] * cell + cell // 2
-        cv2.circle(img, (ax, ay), cell // 2 - 1, (30, 80, 220), -1)
-        return cv2.resize(img, (self.image_size, self.image_size), interpolation=cv2.INTER_AREA)
+        return img
+
+    def policy_picture(self, policy: np.ndarray, highlight=(), flags: tuple[int, ...] = (),
+                       cell: int = 32) -> np.ndarray:
+        """The greedy action of every cell as an arrow, like the paper's Fig. 9(a).
+
+        Args:
+            policy: ``(S,)`` action per state of :meth:`model`.
+            highlight: state indices to ring in orange (for example transient traps).
+            flags: which item layer to draw (Gathering); default: no item collected.
+            cell: pixels per cell.
+        """
+        model = self.model()
+        flags = tuple(flags) or (0,) * len(self.items)
+        img = self.board(flags, cell)
+        highlight = set(highlight)
+        for (x, y, *f), i in model.index.items():
+            if tuple(f) != flags or model.terminal[i]:
+                continue
+            c = np.array([x * cell + cell // 2, y * cell + cell // 2])
+            tip = c + MOVES[policy[i]] * (cell * 0.35)
+            tail = c - MOVES[policy[i]] * (cell * 0.3)
+            cv2.arrowedLine(img, tuple(int(v) for v in tail), tuple(int(v) for v in tip),
+                            (20, 20, 20), max(1, cell // 14), tipLength=0.4)
+            if i in highlight:
+                cv2.circle(img, tuple(int(v) for v in c), cell // 2 - 1, (255, 140, 0),
+                           max(2, cell // 10))
+        return img
 
     # -- exact model ---------------------------------------------------------------------
     def model(self) -> GridModel:
