@@ -34,24 +34,22 @@ class Parser(argparse.ArgumentParser):
 
 
 # -- argument types ----------------------------------------------------------------------
-def non_negative_int(text: str) -> int:
+def _int_at_least(text: str, minimum: int, kind: str) -> int:
     try:
         value = int(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a non-negative integer, got '{text}'") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected a non-negative integer, got {value}")
+        raise argparse.ArgumentTypeError(f"expected a {kind} integer, got '{text}'") from None
+    if value < minimum:
+        raise argparse.ArgumentTypeError(f"expected a {kind} integer, got {value}")
     return value
+
+
+def non_negative_int(text: str) -> int:
+    return _int_at_least(text, 0, "non-negative")
 
 
 def positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got '{text}'") from None
-    if value <= 0:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {value}")
-    return value
+    return _int_at_least(text, 1, "positive")
 
 
 def gamma_value(text: str) -> float:
@@ -102,15 +100,25 @@ def cmd_envs(args: argparse.Namespace) -> int:
             spaces[obs] = str(env.observation_space)
             action_space = str(env.action_space)
             env.close()
-        rows.append({"id": world.id, "short": world.short, "horizon": world.horizon,
-                     "max_return": world.max_return, "action_space": action_space,
-                     "observation_spaces": spaces, "description": world.description})
+        rows.append(
+            {
+                "id": world.id,
+                "short": world.short,
+                "horizon": world.horizon,
+                "max_return": world.max_return,
+                "action_space": action_space,
+                "observation_spaces": spaces,
+                "description": world.description,
+            }
+        )
     if args.json:
         print(json.dumps(rows, indent=2))
         return 0
     for row in rows:
-        print(f"{row['id']}  ({row['short']})  horizon {row['horizon']}  "
-              f"max return {row['max_return']:g}")
+        print(
+            f"{row['id']}  ({row['short']})  horizon {row['horizon']}  "
+            f"max return {row['max_return']:g}"
+        )
         print(f"    {row['description']}")
         print(f"    actions: {row['action_space']}")
         for obs, space in row["observation_spaces"].items():
@@ -127,8 +135,9 @@ def cmd_tabular(args: argparse.Namespace) -> int:
     methods = split_list(args.method)
     for method in methods:
         if method not in tabular.METHODS:
-            raise UsageError(f"unknown tabular method '{method}' "
-                             f"(known: {', '.join(tabular.METHODS)})")
+            raise UsageError(
+                f"unknown tabular method '{method}' (known: {', '.join(tabular.METHODS)})"
+            )
     overrides = list(args.set)
     if args.episodes is not None:
         overrides.append(f"tabular.episodes={args.episodes}")
@@ -136,8 +145,12 @@ def cmd_tabular(args: argparse.Namespace) -> int:
         overrides.append(f"logdir={args.logdir}")
     cfg = resolve_config(args.env, args.config, overrides)
     # Fail fast on a bad layout or world argument, before any worker starts.
-    worlds.make(cfg.env.name, obs="vector", slip_prob=cfg.env.slip_prob,
-                **({"layout": cfg.env.layout} if cfg.env.layout else {})).close()
+    worlds.make(
+        cfg.env.name,
+        obs="vector",
+        slip_prob=cfg.env.slip_prob,
+        **({"layout": cfg.env.layout} if cfg.env.layout else {}),
+    ).close()
     seeds = list(range(args.first_seed, args.first_seed + args.seeds))
     jobs = [(cfg, m, g, s) for g in args.gamma for m in methods for s in seeds]
     run_dir = make_run_dir(cfg.logdir, cfg.env.name, "tabular-" + "-".join(methods), seeds[0])
@@ -148,8 +161,10 @@ def cmd_tabular(args: argparse.Namespace) -> int:
     table = []
     for gamma in args.gamma:
         for method in methods:
-            group = sorted((r for r in results if r.method == method and r.gamma == gamma),
-                           key=lambda r: r.seed)
+            group = sorted(
+                (r for r in results if r.method == method and r.gamma == gamma),
+                key=lambda r: r.seed,
+            )
             table.append(tabular.aggregate(cfg.env.name, group))
     output = {"results": table, "run_dir": str(run_dir)}
     atomic_write_json(run_dir / "results.json", output)
@@ -186,9 +201,18 @@ def _write_evals(run_dir: Path, results: list[tabular.SeedResult]) -> None:
     lines = []
     for r in results:
         for e in r.evals:
-            window = r.train_returns[max(0, e["episode"] - 50):e["episode"]]
-            lines.append(json.dumps({"method": r.method, "gamma": r.gamma, "seed": r.seed,
-                                     **e, "train_return": float(np.mean(window))}))
+            window = r.train_returns[max(0, e["episode"] - 50) : e["episode"]]
+            lines.append(
+                json.dumps(
+                    {
+                        "method": r.method,
+                        "gamma": r.gamma,
+                        "seed": r.seed,
+                        **e,
+                        "train_return": float(np.mean(window)),
+                    }
+                )
+            )
     atomic_write_text(run_dir / "evals.jsonl", "\n".join(lines) + "\n")
 
 
@@ -201,32 +225,44 @@ def _write_policies(run_dir: Path, cfg: Config, results: list[tabular.SeedResult
         img = cv2.cvtColor(tabular.policy_png(env, r), cv2.COLOR_RGB2BGR)
         ok, data = cv2.imencode(".png", img)
         if ok:
-            atomic_write_bytes(run_dir / "policies" / f"{r.method}__g{r.gamma:g}__s{r.seed}.png",
-                               data.tobytes())
+            atomic_write_bytes(
+                run_dir / "policies" / f"{r.method}__g{r.gamma:g}__s{r.seed}.png", data.tobytes()
+            )
     env.close()
 
 
 def print_table(table: list[dict], cfg: Config) -> None:
-    print(f"{cfg.env.name}: final performance = mean return of the last "
-          f"{cfg.tabular.final_window} greedy evaluation episodes; mean +- std over seeds")
-    header = (f"{'method':<6} {'gamma':>6} {'seeds':>5} {'final':>15} {'cv':>6} "
-              f"{'train':>6} {'trapped':>8} {'trap evals':>10}")
+    print(
+        f"{cfg.env.name}: final performance = mean return of the last "
+        f"{cfg.tabular.final_window} greedy evaluation episodes; mean +- std over seeds"
+    )
+    header = (
+        f"{'method':<6} {'gamma':>6} {'seeds':>5} {'final':>15} {'cv':>6} "
+        f"{'train':>6} {'trapped':>8} {'trap evals':>10}"
+    )
     print(header)
     for row in table:
         cv = "-" if row["cv"] is None else f"{row['cv']:.3f}"
         evals = row["trap_evals"]
-        print(f"{row['method']:<6} {row['gamma']:>6g} {row['seeds']:>5} "
-              f"{row['final_mean']:>7.3f} +- {row['final_std']:<5.3f} {cv:>6} "
-              f"{row['train_mean']:>6.3f} {row['final_trap_seeds']:>8} {evals:>10}")
-        finals = " ".join(f"{p['seed']}:{p['final']:.2f}{'*' if p['final_trap'] else ''}"
-                          for p in row["per_seed"])
+        print(
+            f"{row['method']:<6} {row['gamma']:>6g} {row['seeds']:>5} "
+            f"{row['final_mean']:>7.3f} +- {row['final_std']:<5.3f} {cv:>6} "
+            f"{row['train_mean']:>6.3f} {row['final_trap_seeds']:>8} {evals:>10}"
+        )
+        finals = " ".join(
+            f"{p['seed']}:{p['final']:.2f}{'*' if p['final_trap'] else ''}" for p in row["per_seed"]
+        )
         print(f"       per seed (* = final greedy policy holds a transient trap): {finals}")
 
 
 # -- parser ------------------------------------------------------------------------------
 def build_parser() -> Parser:
-    parser = Parser(prog="dreamer-lvs", description=(
-        "Dreamer with last-visit sampling (LVS): undiscounted RL without transient traps."))
+    parser = Parser(
+        prog="dreamer-lvs",
+        description=(
+            "Dreamer with last-visit sampling (LVS): undiscounted RL without transient traps."
+        ),
+    )
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     envs = sub.add_parser("envs", help="list every registered world")
@@ -234,27 +270,57 @@ def build_parser() -> Parser:
     envs.set_defaults(func=cmd_envs)
 
     tab = sub.add_parser(
-        "tabular", help="tabular Monte Carlo control: mc / ta / lvs on a grid world",
+        "tabular",
+        help="tabular Monte Carlo control: mc / ta / lvs on a grid world",
         description="Every-visit Monte Carlo control with epsilon-greedy exploration "
         "(vanilla mc, time-aware ta, last-visit sampling lvs) on a grid world, several "
-        "seeds in parallel; prints final performance, CV and transient-trap counts.")
+        "seeds in parallel; prints final performance, CV and transient-trap counts.",
+    )
     tab.add_argument("--env", default="cliff", help="world: cliff or gathering (default cliff)")
-    tab.add_argument("--method", nargs="+", default=["mc", "ta", "lvs"],
-                     help="methods, space- or comma-separated (default: mc ta lvs)")
-    tab.add_argument("--gamma", nargs="+", type=gamma_value, default=[1.0],
-                     help="discount factors in (0, 1] (default 1.0); several give a sweep")
+    tab.add_argument(
+        "--method",
+        nargs="+",
+        default=["mc", "ta", "lvs"],
+        help="methods, space- or comma-separated (default: mc ta lvs)",
+    )
+    tab.add_argument(
+        "--gamma",
+        nargs="+",
+        type=gamma_value,
+        default=[1.0],
+        help="discount factors in (0, 1] (default 1.0); several give a sweep",
+    )
     tab.add_argument("--seeds", type=positive_int, default=10, help="number of seeds (10)")
-    tab.add_argument("--first-seed", type=non_negative_int, default=0,
-                     help="first seed of the range (0)")
-    tab.add_argument("--episodes", type=positive_int, default=None,
-                     help="training episodes per seed (default: the world preset)")
-    tab.add_argument("--jobs", type=positive_int, default=None,
-                     help="parallel processes (default: the core count)")
+    tab.add_argument(
+        "--first-seed", type=non_negative_int, default=0, help="first seed of the range (0)"
+    )
+    tab.add_argument(
+        "--episodes",
+        type=positive_int,
+        default=None,
+        help="training episodes per seed (default: the world preset)",
+    )
+    tab.add_argument(
+        "--jobs",
+        type=positive_int,
+        default=None,
+        help="parallel processes (default: the core count)",
+    )
     tab.add_argument("--logdir", default=None, help="output folder (default: logs)")
-    tab.add_argument("--config", action="append", default=[], metavar="YAML",
-                     help="extra YAML preset, merged after the defaults (repeatable)")
-    tab.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                     help="config override, e.g. --set tabular.lr=0.05 (repeatable)")
+    tab.add_argument(
+        "--config",
+        action="append",
+        default=[],
+        metavar="YAML",
+        help="extra YAML preset, merged after the defaults (repeatable)",
+    )
+    tab.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="config override, e.g. --set tabular.lr=0.05 (repeatable)",
+    )
     tab.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     tab.set_defaults(func=cmd_tabular)
     return parser

@@ -67,6 +67,21 @@ class EnvConfig:
     slip_prob: float = _opt(0.4, "Probability of a random move inside slip cells.")
     horizon: int | None = _opt(None, "Episode step limit; null = the world's registered default.")
 
+    def __post_init__(self):
+        _require(
+            self.obs in ("vector", "pixels"), "env.obs", "must be 'vector' or 'pixels'", self.obs
+        )
+        _require(self.image_size >= 8, "env.image_size", "must be >= 8", self.image_size)
+        _require(
+            0.0 <= self.slip_prob <= 1.0, "env.slip_prob", "must lie in [0, 1]", self.slip_prob
+        )
+        _require(
+            self.horizon is None or self.horizon > 0,
+            "env.horizon",
+            "must be positive",
+            self.horizon,
+        )
+
 
 @dataclass(frozen=True)
 class TabularConfig:
@@ -80,6 +95,13 @@ class TabularConfig:
     final_window: int = _opt(
         100, "Final performance = mean return of the last N greedy evaluation episodes."
     )
+
+    def __post_init__(self):
+        _require(self.lr > 0, "tabular.lr", "must be positive", self.lr)
+        _require(0.0 <= self.epsilon <= 1.0, "tabular.epsilon", "must lie in [0, 1]", self.epsilon)
+        for key in ("episodes", "eval_every", "eval_episodes", "final_window"):
+            value = getattr(self, key)
+            _require(value > 0, f"tabular.{key}", "must be positive", value)
 
 
 @dataclass(frozen=True)
@@ -97,6 +119,12 @@ class Config:
 
 class ConfigError(ValueError):
     """A configuration problem, described in one line of text."""
+
+
+def _require(condition: bool, key: str, rule: str, value: Any) -> None:
+    """Raise :class:`ConfigError` naming ``key`` unless ``condition`` holds."""
+    if not condition:
+        raise ConfigError(f"config key '{key}' {rule}, got {value!r}")
 
 
 class _Mismatch(Exception):

@@ -55,9 +55,7 @@ def last_visit_index(keys: Sequence[Hashable]) -> np.ndarray:
     return out
 
 
-def lvs_split(
-    rewards: np.ndarray, keys: Sequence[Hashable], discount: float = 1.0
-) -> LVSplit:
+def lvs_split(rewards: np.ndarray, keys: Sequence[Hashable], discount: float = 1.0) -> LVSplit:
     """Split each Monte Carlo return at the last visit of its state (paper Algorithm 1).
 
     With ``G_t`` the return from step t and ``t_lv(t)`` the last visit of ``s_t`` in the

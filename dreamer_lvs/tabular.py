@@ -31,14 +31,24 @@ METHODS = ("mc", "ta", "lvs")
 class TabularAgent:
     """Q tables of one method; ``(S, A)`` for mc/lvs, ``(H + 1, S, A)`` for ta."""
 
-    def __init__(self, method: str, num_states: int, num_actions: int, horizon: int,
-                 lr: float, epsilon: float, gamma: float, rng: np.random.Generator):
+    def __init__(
+        self,
+        method: str,
+        num_states: int,
+        num_actions: int,
+        horizon: int,
+        lr: float,
+        epsilon: float,
+        gamma: float,
+        rng: np.random.Generator,
+    ):
         if method not in METHODS:
             raise ValueError(f"unknown tabular method '{method}' (known: {', '.join(METHODS)})")
         self.method, self.lr, self.epsilon, self.gamma, self.rng = method, lr, epsilon, gamma, rng
         self.num_actions = num_actions
-        shape = (horizon + 1, num_states, num_actions) if method == "ta" else (
-            num_states, num_actions)
+        shape = (
+            (horizon + 1, num_states, num_actions) if method == "ta" else (num_states, num_actions)
+        )
         self.q = np.zeros(shape)  # mc, ta: Q; lvs: Q_rv
         self.q_lv = np.zeros(shape) if method == "lvs" else None
 
@@ -141,8 +151,9 @@ class SeedResult:
         return sum(e["trap"] for e in self.evals)
 
 
-def evaluate(cfg: Config, env, model: GridModel, agent: TabularAgent, horizon: int,
-             seed: int) -> tuple[dict, list[float]]:
+def evaluate(
+    cfg: Config, env, model: GridModel, agent: TabularAgent, horizon: int, seed: int
+) -> tuple[dict, list[float]]:
     """Greedy evaluation: ``eval_episodes`` episodes plus the exact trap analysis.
 
     mc and lvs act on the position state, so the exact analysis of Definition 2 applies to
@@ -156,8 +167,11 @@ def evaluate(cfg: Config, env, model: GridModel, agent: TabularAgent, horizon: i
         returns.append(sum(rewards))
         cycles += detect_cycle(keys, rewards, truncated) is not None
     policy = agent.greedy_policy(model.num_states)
-    record = {"mean_return": float(np.mean(returns)), "cycle_episodes": cycles,
-              "exact_return": exact_policy_return(model, policy, horizon)}
+    record = {
+        "mean_return": float(np.mean(returns)),
+        "cycle_episodes": cycles,
+        "exact_return": exact_policy_return(model, policy, horizon),
+    }
     if agent.method == "ta":
         record.update(trap=cycles > 0, trap_states=0)
     else:
@@ -177,19 +191,28 @@ def run_seed(cfg: Config, method: str, gamma: float, seed: int) -> SeedResult:
     eval_env = worlds.make(world.short, horizon=horizon, **kwargs)
     model = env.unwrapped.model()
     agent_rng, env_seed, eval_seed = np.random.SeedSequence([seed, 2024]).generate_state(3)
-    agent = TabularAgent(method, model.num_states, model.num_actions, horizon,
-                         cfg.tabular.lr, cfg.tabular.epsilon, gamma,
-                         np.random.default_rng(int(agent_rng)))
+    agent = TabularAgent(
+        method,
+        model.num_states,
+        model.num_actions,
+        horizon,
+        cfg.tabular.lr,
+        cfg.tabular.epsilon,
+        gamma,
+        np.random.default_rng(int(agent_rng)),
+    )
     result = SeedResult(method=method, gamma=gamma, seed=seed)
     tc = cfg.tabular
     for episode in range(1, tc.episodes + 1):
         states, actions, rewards, _, _ = run_episode(
-            env, model, agent, False, int(env_seed) if episode == 1 else None)
+            env, model, agent, False, int(env_seed) if episode == 1 else None
+        )
         agent.update(states, actions, rewards)
         result.train_returns.append(sum(rewards))
         if episode % tc.eval_every == 0 or episode == tc.episodes:
-            record, returns = evaluate(cfg, eval_env, model, agent, horizon,
-                                       int(eval_seed) + 1000 * episode)
+            record, returns = evaluate(
+                cfg, eval_env, model, agent, horizon, int(eval_seed) + 1000 * episode
+            )
             record["episode"] = episode
             result.evals.append(record)
             result.eval_returns.extend(returns)
@@ -200,7 +223,7 @@ def run_seed(cfg: Config, method: str, gamma: float, seed: int) -> SeedResult:
     if method != "ta":
         report = find_traps(model.P, policy, model.terminal, model.start)
         result.final_trap_states = sorted(report.transient_states)
-    result.train_mean = float(np.mean(result.train_returns[-tc.final_window:]))
+    result.train_mean = float(np.mean(result.train_returns[-tc.final_window :]))
     return result
 
 
@@ -218,7 +241,7 @@ def policy_png(env, result: SeedResult) -> np.ndarray:
     img = np.full((rows * (h + 4), cols * (w + 4), 3), 255, np.uint8)
     for k, panel in enumerate(panels):
         r, c = divmod(k, cols)
-        img[r * (h + 4):r * (h + 4) + h, c * (w + 4):c * (w + 4) + w] = panel
+        img[r * (h + 4) : r * (h + 4) + h, c * (w + 4) : c * (w + 4) + w] = panel
     return img
 
 
@@ -244,7 +267,14 @@ def aggregate(env: str, results: list[SeedResult]) -> dict:
         "train_mean": float(np.mean([r.train_mean for r in results])),
         "final_trap_seeds": int(sum(r.final_trap for r in results)),
         "trap_evals": int(sum(r.trap_evals for r in results)),
-        "per_seed": [{"seed": r.seed, "final": r.final, "final_trap": r.final_trap,
-                      "trap_evals": r.trap_evals, "train_mean": r.train_mean}
-                     for r in results],
+        "per_seed": [
+            {
+                "seed": r.seed,
+                "final": r.final,
+                "final_trap": r.final_trap,
+                "trap_evals": r.trap_evals,
+                "train_mean": r.train_mean,
+            }
+            for r in results
+        ],
     }

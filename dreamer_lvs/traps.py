@@ -128,4 +128,4 @@ def detect_cycle(
     visits = [i for i, key in enumerate(tail) if key == final]
     if len(visits) < min_visits:
         return None
-    return tail[visits[-2]:]
+    return tail[visits[-2] :]

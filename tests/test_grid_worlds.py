@@ -335,6 +335,11 @@ def test_truncated_exactly_at_horizon(name, horizon, kwargs):
         assert truncated == (t == horizon), t
 
 
+def test_negative_horizon_is_rejected():
+    with pytest.raises(ValueError, match="horizon"):
+        worlds.make("cliff", horizon=-1)
+
+
 def test_info_fields():
     env = worlds.make("cliff")
     _, info = env.reset(seed=0)

@@ -23,10 +23,22 @@ class WorldSpec:
 
 
 WORLDS: tuple[WorldSpec, ...] = (
-    WorldSpec("worlds/CliffWalking-v0", "cliff", "worlds.grid:CliffWalking", 100, 1.0,
-              "reach the star, avoid the cliff; slip area (p=0.4)"),
-    WorldSpec("worlds/Gathering-v0", "gathering", "worlds.grid:Gathering", 150, 3.0,
-              "collect the three green diamonds; dead and slip areas"),
+    WorldSpec(
+        "worlds/CliffWalking-v0",
+        "cliff",
+        "worlds.grid:CliffWalking",
+        100,
+        1.0,
+        "reach the star, avoid the cliff; slip area (p=0.4)",
+    ),
+    WorldSpec(
+        "worlds/Gathering-v0",
+        "gathering",
+        "worlds.grid:Gathering",
+        150,
+        3.0,
+        "collect the three green diamonds; dead and slip areas",
+    ),
 )
 
 for _spec in WORLDS:
@@ -50,4 +62,6 @@ def spec(name: str) -> WorldSpec:
 def make(name: str, horizon: int | None = None, **kwargs) -> gym.Env:
     """``gymnasium.make`` by short name or id; ``horizon`` overrides ``max_episode_steps``."""
     world = spec(name)
+    if horizon is not None and (not isinstance(horizon, int) or horizon <= 0):
+        raise ValueError(f"horizon must be a positive integer, got {horizon!r}")
     return gym.make(world.id, max_episode_steps=horizon or world.horizon, **kwargs)

@@ -45,11 +45,37 @@ LEGEND = {
 ACTIONS = ("down", "up", "left", "right")
 # (dx, dy) per action, in the paper's order {down, up, left, right}.
 MOVES = np.array([(0, 1), (0, -1), (-1, 0), (1, 0)], dtype=np.int64)
-CELL_COLORS = {".": (235, 235, 235), "S": (235, 235, 235), "G": (235, 235, 235),
-               "I": (235, 235, 235), "~": (165, 165, 175), "X": (200, 40, 40), "#": (40, 40, 40)}
+CELL_COLORS = {
+    ".": (235, 235, 235),
+    "S": (235, 235, 235),
+    "G": (235, 235, 235),
+    "I": (235, 235, 235),
+    "~": (165, 165, 175),
+    "X": (200, 40, 40),
+    "#": (40, 40, 40),
+}
 LAYOUT_DIR = Path(__file__).resolve().parent / "layouts"
 
 State = tuple[int, ...]
+
+
+def _layout_text(layout: str | Path) -> str:
+    """Map text from a layout argument: the text itself, ``/``-separated rows, or a file."""
+    text = str(layout).replace("\\n", "\n")
+    if "\n" not in text:
+        path = Path(text)
+        if path.is_file():
+            try:
+                text = path.read_text()
+            except OSError as err:
+                raise ValueError(f"cannot read layout file '{text}': {err.strerror}") from None
+        elif path.suffix in (".txt", ".map", ".layout"):
+            raise ValueError(f"cannot read layout file '{text}': No such file")
+        elif "/" in text:
+            text = text.replace("/", "\n")
+        elif not set(text) <= set(LEGEND):
+            raise ValueError(f"layout '{text}' is neither a map nor a readable file")
+    return text
 
 
 def parse_layout(layout: str | Path) -> list[str]:
@@ -66,18 +92,7 @@ def parse_layout(layout: str | Path) -> list[str]:
         ValueError: unknown characters, ragged rows, no start or several starts, or a
             map without any reward (no ``G`` and no ``I``).
     """
-    text = str(layout).replace("\\n", "\n")
-    if "\n" not in text:
-        path = Path(text)
-        if path.is_file():
-            try:
-                text = path.read_text()
-            except OSError as err:
-                raise ValueError(f"cannot read layout file '{text}': {err.strerror}") from None
-        elif set(text) <= set(LEGEND) | {"/"}:
-            text = text.replace("/", "\n")
-        else:
-            raise ValueError(f"layout '{text}' is neither a map nor a readable file")
+    text = _layout_text(layout)
     rows = [row.strip() for row in text.strip().splitlines() if row.strip()]
     if not rows:
         raise ValueError("empty layout")
@@ -158,8 +173,9 @@ class GridWorld(gym.Env):
             raise ValueError(f"slip_prob must lie in [0, 1], got {slip_prob}")
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode must be 'rgb_array' or None, got '{render_mode}'")
-        self.rows = parse_layout(layout if layout is not None else default_layout(
-            self.default_layout_name))
+        self.rows = parse_layout(
+            layout if layout is not None else default_layout(self.default_layout_name)
+        )
         self.height, self.width = len(self.rows), len(self.rows[0])
         self.grid = np.array([list(row) for row in self.rows])  # (H, W) characters
         self.obs_mode = obs
@@ -176,9 +192,7 @@ class GridWorld(gym.Env):
             high = np.maximum(high, 1.0)
             self.observation_space = spaces.Box(np.zeros_like(high), high, dtype=np.float32)
         else:
-            self.observation_space = spaces.Box(
-                0, 255, (image_size, image_size, 3), dtype=np.uint8
-            )
+            self.observation_space = spaces.Box(0, 255, (image_size, image_size, 3), dtype=np.uint8)
         self._frames: dict[State, np.ndarray] = {}
         self._model: GridModel | None = None
         self.state: State = self.start_state
@@ -239,9 +253,7 @@ class GridWorld(gym.Env):
             slipped = True
         self.state, reward = self.move(self.state, effective)
         terminated = self.is_terminal(self.state)
-        return self.observe(self.state), reward, terminated, False, self._info(
-            self.state, slipped
-        )
+        return self.observe(self.state), reward, terminated, False, self._info(self.state, slipped)
 
     def _info(self, state: State, slipped: bool) -> dict:
         return {
@@ -264,12 +276,13 @@ class GridWorld(gym.Env):
 
     # -- pixels --------------------------------------------------------------------------
     def frame(self, state: State) -> np.ndarray:
-        """``(image_size, image_size, 3)`` uint8 top-down picture of a state (cached)."""
+        """``(image_size, image_size, 3)`` uint8 top-down picture of a state: a fresh copy of
+        a cached drawing, so a caller may keep or modify it."""
         frame = self._frames.get(state)
         if frame is None:
             frame = self._draw(state)
             self._frames[state] = frame
-        return frame
+        return frame.copy()
 
     def _draw(self, state: State, cell: int = 16) -> np.ndarray:
         board = self.board(state[2:], cell)
@@ -278,7 +291,7 @@ class GridWorld(gym.Env):
         side = max(self.height, self.width) * cell
         img = np.full((side, side, 3), 40, np.uint8)  # outside the map reads as wall
         oy, ox = (side - self.height * cell) // 2, (side - self.width * cell) // 2
-        img[oy:oy + board.shape[0], ox:ox + board.shape[1]] = board
+        img[oy : oy + board.shape[0], ox : ox + board.shape[1]] = board
         return cv2.resize(img, (self.image_size, self.image_size), interpolation=cv2.INTER_AREA)
 
     def board(self, flags: tuple[int, ...] = (), cell: int = 16) -> np.ndarray:
@@ -289,31 +302,47 @@ class GridWorld(gym.Env):
         for y, x in itertools.product(range(self.height), range(self.width)):
             char = self.cell(x, y)
             x0, y0 = x * cell, y * cell
-            img[y0:y0 + cell, x0:x0 + cell] = CELL_COLORS[char]
+            img[y0 : y0 + cell, x0 : x0 + cell] = CELL_COLORS[char]
             c = (x0 + cell // 2, y0 + cell // 2)
             r = cell // 2 - 2
             if char == "X":
                 m = max(2, cell // 5)
-                cv2.line(img, (x0 + m, y0 + m), (x0 + cell - m - 1, y0 + cell - m - 1),
-                         (255, 220, 220), max(1, cell // 8))
-                cv2.line(img, (x0 + cell - m - 1, y0 + m), (x0 + m, y0 + cell - m - 1),
-                         (255, 220, 220), max(1, cell // 8))
+                cv2.line(
+                    img,
+                    (x0 + m, y0 + m),
+                    (x0 + cell - m - 1, y0 + cell - m - 1),
+                    (255, 220, 220),
+                    max(1, cell // 8),
+                )
+                cv2.line(
+                    img,
+                    (x0 + cell - m - 1, y0 + m),
+                    (x0 + m, y0 + cell - m - 1),
+                    (255, 220, 220),
+                    max(1, cell // 8),
+                )
             elif char == "G":
-                star = [(c[0] + r * np.sin(k * np.pi / 5) * (1 if k % 2 == 0 else 0.45),
-                         c[1] - r * np.cos(k * np.pi / 5) * (1 if k % 2 == 0 else 0.45))
-                        for k in range(10)]
+                star = [
+                    (
+                        c[0] + r * np.sin(k * np.pi / 5) * (1 if k % 2 == 0 else 0.45),
+                        c[1] - r * np.cos(k * np.pi / 5) * (1 if k % 2 == 0 else 0.45),
+                    )
+                    for k in range(10)
+                ]
                 cv2.fillPoly(img, [np.array(star, np.int32)], (230, 180, 0))
             elif char == "S":
                 tri = np.array([(c[0], c[1] - r), (c[0] - r, c[1] + r), (c[0] + r, c[1] + r)])
                 cv2.polylines(img, [tri.astype(np.int32)], True, (120, 120, 120), 1)
             elif char == "I" and not flags[self.item_at[(x, y)]]:
-                diamond = np.array([(c[0], c[1] - r), (c[0] + r, c[1]), (c[0], c[1] + r),
-                                    (c[0] - r, c[1])])
+                diamond = np.array(
+                    [(c[0], c[1] - r), (c[0] + r, c[1]), (c[0], c[1] + r), (c[0] - r, c[1])]
+                )
                 cv2.fillPoly(img, [diamond.astype(np.int32)], (20, 170, 60))
         return img
 
-    def policy_picture(self, policy: np.ndarray, highlight=(), flags: tuple[int, ...] = (),
-                       cell: int = 32) -> np.ndarray:
+    def policy_picture(
+        self, policy: np.ndarray, highlight=(), flags: tuple[int, ...] = (), cell: int = 32
+    ) -> np.ndarray:
         """The greedy action of every cell as an arrow, like the paper's Fig. 9(a).
 
         Args:
@@ -332,11 +361,18 @@ class GridWorld(gym.Env):
             c = np.array([x * cell + cell // 2, y * cell + cell // 2])
             tip = c + MOVES[policy[i]] * (cell * 0.35)
             tail = c - MOVES[policy[i]] * (cell * 0.3)
-            cv2.arrowedLine(img, tuple(int(v) for v in tail), tuple(int(v) for v in tip),
-                            (20, 20, 20), max(1, cell // 14), tipLength=0.4)
+            cv2.arrowedLine(
+                img,
+                tuple(int(v) for v in tail),
+                tuple(int(v) for v in tip),
+                (20, 20, 20),
+                max(1, cell // 14),
+                tipLength=0.4,
+            )
             if i in highlight:
-                cv2.circle(img, tuple(int(v) for v in c), cell // 2 - 1, (255, 140, 0),
-                           max(2, cell // 10))
+                cv2.circle(
+                    img, tuple(int(v) for v in c), cell // 2 - 1, (255, 140, 0), max(2, cell // 10)
+                )
         return img
 
     # -- exact model ---------------------------------------------------------------------
@@ -346,9 +382,16 @@ class GridWorld(gym.Env):
             self._model = self._build_model()
         return self._model
 
+    def solve(self) -> tuple[np.ndarray, np.ndarray]:
+        """Optimal value and policy of this world by :func:`value_iteration`."""
+        return value_iteration(self.model())
+
     def _build_model(self) -> GridModel:
-        cells = [(x, y) for y, x in itertools.product(range(self.height), range(self.width))
-                 if self.cell(x, y) != "#"]
+        cells = [
+            (x, y)
+            for y, x in itertools.product(range(self.height), range(self.width))
+            if self.cell(x, y) != "#"
+        ]
         flags = list(itertools.product((0, 1), repeat=len(self.items)))
         states = tuple((x, y, *f) for (x, y), f in itertools.product(cells, flags))
         index = {s: i for i, s in enumerate(states)}

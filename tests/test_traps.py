@@ -1,0 +1,176 @@
+"""Tests for dreamer_lvs.traps: traps of hand-built MDPs and trajectory cycle detection."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from dreamer_lvs.traps import detect_cycle, find_traps, policy_graph
+
+
+def mdp(num_states: int, edges: dict[tuple[int, int], dict[int, float]]) -> np.ndarray:
+    """``(S, 2, S)`` transition array from ``{(s, a): {s': p}}``; missing rows stay zero."""
+    P = np.zeros((num_states, 2, num_states))
+    for (s, a), row in edges.items():
+        for nxt, p in row.items():
+            P[s, a, nxt] = p
+    return P
+
+
+# States 0 and 1 swap under action 0; action 1 from 0 reaches the goal 2, from 1 stays.
+TWO_CYCLE = mdp(3, {(0, 0): {1: 1}, (1, 0): {0: 1}, (0, 1): {2: 1}, (1, 1): {1: 1}})
+TWO_CYCLE_TERMINAL = np.array([False, False, True])
+
+
+def test_two_cycle_is_a_transient_trap():
+    report = find_traps(TWO_CYCLE, np.array([0, 0, 0]), TWO_CYCLE_TERMINAL, start=0)
+    assert report.traps == (frozenset({0, 1}),)
+    assert report.transient == (frozenset({0, 1}),)
+    assert report.has_transient_trap
+    assert report.transient_states == frozenset({0, 1})
+    np.testing.assert_array_equal(report.reachable, [True, True, False])
+
+
+def test_policy_reaching_the_goal_has_no_trap():
+    report = find_traps(TWO_CYCLE, np.array([1, 0, 0]), TWO_CYCLE_TERMINAL, start=0)
+    assert report.traps == () and report.transient == ()
+    assert not report.has_transient_trap
+    assert report.transient_states == frozenset()
+    np.testing.assert_array_equal(report.reachable, [True, False, True])
+
+
+def test_path_through_other_state_to_goal_has_no_trap():
+    # From 1: action 0 to 0; from 0: action 1 to the goal.
+    report = find_traps(TWO_CYCLE, np.array([1, 0, 0]), TWO_CYCLE_TERMINAL, start=1)
+    assert report.traps == ()
+    np.testing.assert_array_equal(report.reachable, [True, True, True])
+
+
+def test_closed_cycle_is_a_trap_but_not_transient():
+    # Every action swaps 0 and 1; the goal 2 exists but cannot be reached.
+    P = mdp(3, {(0, 0): {1: 1}, (0, 1): {1: 1}, (1, 0): {0: 1}, (1, 1): {0: 1}})
+    report = find_traps(P, np.array([0, 1, 0]), np.array([False, False, True]), start=0)
+    assert report.traps == (frozenset({0, 1}),)
+    assert report.transient == ()
+    assert not report.has_transient_trap
+
+
+def test_self_loop_wall_bump_is_a_transient_trap():
+    # State 0: action 0 bumps into a wall (stays), action 1 reaches the goal 1.
+    P = mdp(2, {(0, 0): {0: 1}, (0, 1): {1: 1}})
+    report = find_traps(P, np.array([0, 0]), np.array([False, True]), start=0)
+    assert report.traps == (frozenset({0}),)
+    assert report.transient == (frozenset({0}),)
+
+
+def test_stochastic_exit_is_not_a_trap():
+    # Under action 0, state 0 goes back to 1 or on to the goal 2 with probability 1/2 each.
+    P = mdp(3, {(0, 0): {1: 0.5, 2: 0.5}, (1, 0): {0: 1}, (0, 1): {0: 1}, (1, 1): {1: 1}})
+    report = find_traps(P, np.array([0, 0, 0]), np.array([False, False, True]), start=0)
+    assert report.traps == ()
+
+
+def test_small_stochastic_exit_is_not_a_trap():
+    P = mdp(3, {(0, 0): {1: 0.999, 2: 0.001}, (1, 0): {0: 1}})
+    report = find_traps(P, np.array([0, 0, 0]), np.array([False, False, True]), start=0)
+    assert report.traps == ()
+
+
+def test_unreachable_trap_reported_only_without_start():
+    # 0 -> goal 3 under the policy; 1 <-> 2 is a transient trap (action 1 from 1 exits to 3),
+    # but the policy never gets there from the start 0.
+    P = mdp(
+        4,
+        {(0, 0): {3: 1}, (0, 1): {1: 1}, (1, 0): {2: 1}, (2, 0): {1: 1}, (1, 1): {3: 1}},
+    )
+    policy, terminal = np.array([0, 0, 0, 0]), np.array([False, False, False, True])
+    with_start = find_traps(P, policy, terminal, start=0)
+    assert with_start.traps == ()
+    np.testing.assert_array_equal(with_start.reachable, [True, False, False, True])
+    whole_map = find_traps(P, policy, terminal, start=None)
+    assert whole_map.traps == (frozenset({1, 2}),)
+    assert whole_map.transient == (frozenset({1, 2}),)
+    assert whole_map.reachable.all()
+
+
+def test_terminal_states_are_never_traps():
+    # 0 -> 1 -> goal 2; the terminal state has no outgoing edge (and a second terminal, 3,
+    # even carries a self-loop row): neither is a trap.
+    P = mdp(4, {(0, 0): {1: 1}, (1, 0): {2: 1}, (3, 0): {3: 1}})
+    terminal = np.array([False, False, True, True])
+    report = find_traps(P, np.array([0, 0, 0, 0]), terminal, start=None)
+    assert report.traps == ()
+
+
+def test_two_separate_traps():
+    # 0 -> 1 (self-loop) under action 0; 2 (self-loop); action 1 from 1 goes to the goal 3;
+    # nothing leaves 2.
+    P = mdp(4, {(0, 0): {1: 1}, (1, 0): {1: 1}, (1, 1): {3: 1}, (2, 0): {2: 1}, (2, 1): {2: 1}})
+    report = find_traps(P, np.array([0, 0, 0, 0]), np.array([False, False, False, True]))
+    assert set(report.traps) == {frozenset({1}), frozenset({2})}
+    assert report.transient == (frozenset({1}),)
+
+
+def test_policy_graph_reachable_set_and_edges():
+    # Chain 0 -> 1 -> 2 (self-loop) under action 0, and 3 -> 0 (3 is not reachable from 0).
+    P = mdp(4, {(0, 0): {1: 1}, (1, 0): {2: 1}, (2, 0): {2: 1}, (3, 0): {0: 1}, (0, 1): {3: 1}})
+    adjacency, reachable = policy_graph(P, np.array([0, 0, 0, 0]), start=0)
+    np.testing.assert_array_equal(reachable, [True, True, True, False])
+    expected = np.zeros((4, 4), dtype=bool)
+    expected[0, 1] = expected[1, 2] = expected[2, 2] = True
+    np.testing.assert_array_equal(adjacency.toarray(), expected)
+    adjacency, reachable = policy_graph(P, np.array([0, 0, 0, 0]), start=None)
+    assert reachable.all()
+    expected[3, 0] = True
+    np.testing.assert_array_equal(adjacency.toarray(), expected)
+
+
+def test_policy_graph_follows_the_policy_action():
+    P = mdp(4, {(0, 0): {1: 1}, (1, 0): {2: 1}, (2, 0): {2: 1}, (3, 0): {0: 1}, (0, 1): {3: 1}})
+    _, reachable = policy_graph(P, np.array([1, 0, 0, 0]), start=0)  # 0 -> 3 -> 0 -> ...
+    np.testing.assert_array_equal(reachable, [True, False, False, True])
+    _, reachable = policy_graph(P, np.array([0, 0, 0, 0]), start=3)  # 3 -> 0 -> 1 -> 2
+    np.testing.assert_array_equal(reachable, [True, True, True, True])
+
+
+# --------------------------------------------------------------------------- detect_cycle
+
+
+def test_truncated_episode_ending_in_a_loop():
+    keys = ["A", "B", "A", "B", "A", "B", "A"]
+    assert detect_cycle(keys, [0] * 6, truncated=True) == ["A", "B", "A"]
+
+
+def test_wall_bump_loop():
+    keys = ["S", "A", "A", "A", "A"]
+    assert detect_cycle(keys, [0] * 4, truncated=True) == ["A", "A"]
+
+
+def test_terminated_episode_has_no_cycle():
+    keys = ["A", "B", "A", "B", "A", "B", "A"]
+    assert detect_cycle(keys, [0] * 6, truncated=False) is None
+
+
+def test_too_few_visits_after_last_reward():
+    # A is visited three times in all, but the reward (step 2) leaves only ["B", "A"] after it.
+    keys = ["A", "B", "A", "B", "A"]
+    assert detect_cycle(keys, [0, 0, 1, 0], truncated=True) is None
+    assert detect_cycle(keys, [0, 0, 0, 0], truncated=True) == ["A", "B", "A"]
+
+
+def test_reward_then_loop():
+    # Reward on the first step, then T and an A <-> B loop: A visited 3 times after the reward.
+    keys = ["S", "T", "A", "B", "A", "B", "A"]
+    rewards = [1, 0, 0, 0, 0, 0]
+    assert detect_cycle(keys, rewards, truncated=True) == ["A", "B", "A"]
+    assert detect_cycle(keys, rewards, truncated=True, min_visits=4) is None
+
+
+def test_no_repeated_end_state():
+    keys = ["A", "B", "C", "D"]
+    assert detect_cycle(keys, [0, 0, 0], truncated=True) is None
+
+
+@pytest.mark.parametrize("keys", [[], ["A"]])
+def test_degenerate_episodes(keys):
+    assert detect_cycle(keys, [], truncated=True) is None
