@@ -156,7 +156,7 @@ def cmd_tabular(args: argparse.Namespace) -> int:
     run_dir = make_run_dir(cfg.logdir, cfg.env.name, "tabular-" + "-".join(methods), seeds[0])
     save_config(cfg, run_dir / "config.yaml")
     results = _run_parallel(jobs, args.jobs or os.cpu_count() or 1, quiet=args.json)
-    _write_evals(run_dir, results)
+    _write_evals(run_dir, cfg, results)
     _write_policies(run_dir, cfg, results)
     table = []
     for gamma in args.gamma:
@@ -197,11 +197,14 @@ def _run_parallel(jobs: list, workers: int, quiet: bool) -> list[tabular.SeedRes
     return results
 
 
-def _write_evals(run_dir: Path, results: list[tabular.SeedResult]) -> None:
+def _write_evals(run_dir: Path, cfg: Config, results: list[tabular.SeedResult]) -> None:
+    """``evals.jsonl``: one line per evaluation, with the mean training return since the
+    previous one (the learning curves)."""
+    every = cfg.tabular.eval_every
     lines = []
     for r in results:
         for e in r.evals:
-            window = r.train_returns[max(0, e["episode"] - 50) : e["episode"]]
+            window = r.train_returns[max(0, e["episode"] - every) : e["episode"]]
             lines.append(
                 json.dumps(
                     {

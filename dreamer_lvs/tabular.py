@@ -23,7 +23,7 @@ import worlds
 from dreamer_lvs.config import Config  # noqa: F401
 from dreamer_lvs.returns import discounted_returns, lvs_split
 from dreamer_lvs.traps import detect_cycle, find_traps
-from worlds.grid import GridModel
+from worlds.grid import GridModel, policy_return
 
 METHODS = ("mc", "ta", "lvs")
 
@@ -115,21 +115,6 @@ def run_episode(env, model: GridModel, agent: TabularAgent, greedy: bool, seed: 
             return states, actions, rewards, keys, bool(truncated and not terminated)
 
 
-def exact_policy_return(model: GridModel, policy: np.ndarray, horizon: int) -> float:
-    """Exact expected return from the start within ``horizon`` steps; ``policy`` is
-    ``(S,)`` (stationary) or ``(H, S)`` (time-dependent)."""
-    rows = np.arange(model.num_states)
-    reward = model.expected_reward  # (S, A)
-    dist = np.zeros(model.num_states)
-    dist[model.start] = 1.0
-    total = 0.0
-    for t in range(horizon):
-        pol = policy[t] if policy.ndim == 2 else policy
-        total += float(dist @ reward[rows, pol])
-        dist = dist @ model.P[rows, pol]
-    return total
-
-
 @dataclass
 class SeedResult:
     """Everything one (method, gamma, seed) run measured."""
@@ -170,7 +155,7 @@ def evaluate(
     record = {
         "mean_return": float(np.mean(returns)),
         "cycle_episodes": cycles,
-        "exact_return": exact_policy_return(model, policy, horizon),
+        "exact_return": policy_return(model, policy, horizon),
     }
     if agent.method == "ta":
         record.update(trap=cycles > 0, trap_states=0)

@@ -14,10 +14,10 @@ from dreamer_lvs.tabular import (
     SeedResult,
     TabularAgent,
     aggregate,
-    exact_policy_return,
     final_performance,
     run_seed,
 )
+from worlds.grid import policy_return
 
 DOWN, UP, LEFT, RIGHT = 0, 1, 2, 3
 CORRIDOR = "######/#S..G#/######"  # start (1, 1), goal (4, 1): three steps right
@@ -104,17 +104,17 @@ def test_unknown_method():
         agent("dqn")
 
 
-def test_exact_policy_return_time_dependent():
+def test_policy_return_time_dependent():
     model = worlds.make("cliff", layout=CORRIDOR).unwrapped.model()
     # Stationary "right": the goal after 3 steps.
     right = np.full(model.num_states, RIGHT)
-    assert exact_policy_return(model, right, 3) == pytest.approx(1.0)
-    assert exact_policy_return(model, right, 2) == 0.0
+    assert policy_return(model, right, 3) == pytest.approx(1.0)
+    assert policy_return(model, right, 2) == 0.0
     # Time-dependent: bump into the west wall at t = 0, then right: the goal after 4 steps.
     timed = np.tile(right, (4, 1))
     timed[0] = LEFT
-    assert exact_policy_return(model, timed, 4) == pytest.approx(1.0)
-    assert exact_policy_return(model, timed[:3], 3) == 0.0
+    assert policy_return(model, timed, 4) == pytest.approx(1.0)
+    assert policy_return(model, timed[:3], 3) == 0.0
 
 
 # ------------------------------------------------------------------- final and aggregate
@@ -186,7 +186,7 @@ def test_untrained_greedy_policy_scores_zero():
     fresh = TabularAgent("lvs", model.num_states, 4, 100, 0.05, 0.3, 1.0, np.random.default_rng(0))
     policy = fresh.greedy_policy(model.num_states)
     assert (policy == DOWN).all()
-    assert exact_policy_return(model, policy, 100) == 0.0
+    assert policy_return(model, policy, 100) == 0.0
     record, returns = tabular.evaluate(cfg, env, model, fresh, 100, seed=0)
     assert returns == [0.0] * 10
     assert record["exact_return"] == 0.0 and record["mean_return"] == 0.0

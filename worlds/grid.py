@@ -533,13 +533,21 @@ def value_iteration(
 
 
 def policy_return(model: GridModel, policy: np.ndarray, horizon: int) -> float:
-    """Exact expected return of a deterministic policy from the start within ``horizon`` steps."""
-    p_pol = model.P[np.arange(model.num_states), policy]  # (S, S)
-    r_pol = model.expected_reward[np.arange(model.num_states), policy]  # (S,)
-    dist = np.zeros(model.num_states)
+    """Exact expected return from the start within ``horizon`` steps.
+
+    Args:
+        model: the exact model.
+        policy: ``(S,)`` action per state (stationary) or ``(H, S)`` per time step.
+        horizon: number of steps.
+    """
+    policy = np.asarray(policy)
+    rows = np.arange(model.num_states)
+    reward = model.expected_reward  # (S, A)
+    dist = np.zeros(model.num_states)  # (S,) probability of being in s and still running
     dist[model.start] = 1.0
     total = 0.0
-    for _ in range(horizon):
-        total += float(dist @ r_pol)
-        dist = dist @ p_pol
+    for t in range(horizon):
+        pol = policy[t] if policy.ndim == 2 else policy
+        total += float(dist @ reward[rows, pol])
+        dist = dist @ model.P[rows, pol]
     return total
