@@ -18,7 +18,14 @@ import numpy as np
 
 import worlds
 from dreamer_lvs import tabular
-from dreamer_lvs.config import Config, ConfigError, default_presets, load_config, save_config
+from dreamer_lvs.config import (
+    Config,
+    ConfigError,
+    default_presets,
+    describe,
+    load_config,
+    save_config,
+)
 from dreamer_lvs.io import atomic_write_bytes, atomic_write_json, atomic_write_text
 
 
@@ -143,6 +150,8 @@ def cmd_tabular(args: argparse.Namespace) -> int:
         overrides.append(f"tabular.episodes={args.episodes}")
     if args.logdir is not None:
         overrides.append(f"logdir={args.logdir}")
+    if args.first_seed is not None:
+        overrides.append(f"seed={args.first_seed}")
     cfg = resolve_config(args.env, args.config, overrides)
     # Fail fast on a bad layout or world argument, before any worker starts.
     worlds.make(
@@ -151,7 +160,7 @@ def cmd_tabular(args: argparse.Namespace) -> int:
         slip_prob=cfg.env.slip_prob,
         **({"layout": cfg.env.layout} if cfg.env.layout else {}),
     ).close()
-    seeds = list(range(args.first_seed, args.first_seed + args.seeds))
+    seeds = list(range(cfg.seed, cfg.seed + args.seeds))
     jobs = [(cfg, m, g, s) for g in args.gamma for m in methods for s in seeds]
     run_dir = make_run_dir(cfg.logdir, cfg.env.name, "tabular-" + "-".join(methods), seeds[0])
     save_config(cfg, run_dir / "config.yaml")
@@ -258,6 +267,14 @@ def print_table(table: list[dict], cfg: Config) -> None:
         print(f"       per seed (* = final greedy policy holds a transient trap): {finals}")
 
 
+def config_keys_help() -> str:
+    """The config keys, their types, defaults and help, for ``--help`` epilogs."""
+    lines = ["config keys (--set KEY=VALUE):"]
+    for key, type_name, default, text in describe(Config):
+        lines.append(f"  {key:<22} {type_name:<12} default {default!r:<8} {text}")
+    return "\n".join(lines)
+
+
 # -- parser ------------------------------------------------------------------------------
 def build_parser() -> Parser:
     parser = Parser(
@@ -278,6 +295,8 @@ def build_parser() -> Parser:
         description="Every-visit Monte Carlo control with epsilon-greedy exploration "
         "(vanilla mc, time-aware ta, last-visit sampling lvs) on a grid world, several "
         "seeds in parallel; prints final performance, CV and transient-trap counts.",
+        epilog=config_keys_help(),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     tab.add_argument("--env", default="cliff", help="world: cliff or gathering (default cliff)")
     tab.add_argument(
@@ -295,7 +314,10 @@ def build_parser() -> Parser:
     )
     tab.add_argument("--seeds", type=positive_int, default=10, help="number of seeds (10)")
     tab.add_argument(
-        "--first-seed", type=non_negative_int, default=0, help="first seed of the range (0)"
+        "--first-seed",
+        type=non_negative_int,
+        default=None,
+        help="first seed of the range (default: the config key seed, 0)",
     )
     tab.add_argument(
         "--episodes",

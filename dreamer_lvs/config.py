@@ -108,10 +108,13 @@ class TabularConfig:
 class Config:
     """A whole run."""
 
-    seed: int = _opt(0, "Base random seed.")
+    seed: int = _opt(0, "Base random seed (tabular: the first seed of the range).")
     logdir: str = _opt("logs", "Folder under which run folders are created.")
     env: EnvConfig = _section(EnvConfig, "The environment.")
     tabular: TabularConfig = _section(TabularConfig, "The tabular Monte Carlo agent.")
+
+    def __post_init__(self):
+        _require(self.seed >= 0, "seed", "must be non-negative", self.seed)
 
 
 # ---------------------------------------------------------------------- machinery

@@ -164,6 +164,14 @@ def test_tabular_gathering_first_seed(run_cli, tmp_path):
     assert 0.0 <= row["final_mean"] <= 3.0
 
 
+def test_tabular_seed_key_starts_the_range(run_cli, tmp_path):
+    argv = tabular_args(tmp_path, "--method", "mc", "--set", "seed=7")
+    code, out, err = run_cli([*argv, "--seeds", "2", "--episodes", "20"])
+    assert code == 0, err
+    (row,) = json.loads(out)["results"]
+    assert [p["seed"] for p in row["per_seed"]] == [7, 8]
+
+
 def test_tabular_parallel_equals_serial(run_cli, tmp_path):
     results = []
     for jobs in ("1", "2"):
@@ -229,6 +237,7 @@ BAD_ARGS = {
     "slip_prob 2": ["--set", "env.slip_prob=2"],
     # Nonsensical numbers in the config must be usage errors too, not crashes or NaN output.
     "zero training episodes via --set": ["--set", "tabular.episodes=0"],
+    "negative seed via --set": ["--set", "seed=-1"],
     "zero eval_every": ["--set", "tabular.eval_every=0"],
     "zero eval_episodes": ["--set", "tabular.eval_episodes=0"],
     "zero final_window": ["--set", "tabular.final_window=0"],
