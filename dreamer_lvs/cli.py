@@ -139,7 +139,8 @@ def _run_job(job: tuple[Config, str, float, int]) -> tabular.SeedResult:
 
 
 def cmd_tabular(args: argparse.Namespace) -> int:
-    methods = split_list(args.method)
+    methods = list(dict.fromkeys(split_list(args.method)))
+    gammas = list(dict.fromkeys(args.gamma))
     for method in methods:
         if method not in tabular.METHODS:
             raise UsageError(
@@ -154,21 +155,16 @@ def cmd_tabular(args: argparse.Namespace) -> int:
         overrides.append(f"seed={args.first_seed}")
     cfg = resolve_config(args.env, args.config, overrides)
     # Fail fast on a bad layout or world argument, before any worker starts.
-    worlds.make(
-        cfg.env.name,
-        obs="vector",
-        slip_prob=cfg.env.slip_prob,
-        **({"layout": cfg.env.layout} if cfg.env.layout else {}),
-    ).close()
+    tabular.make_env(cfg).close()
     seeds = list(range(cfg.seed, cfg.seed + args.seeds))
-    jobs = [(cfg, m, g, s) for g in args.gamma for m in methods for s in seeds]
+    jobs = [(cfg, m, g, s) for g in gammas for m in methods for s in seeds]
     run_dir = make_run_dir(cfg.logdir, cfg.env.name, "tabular-" + "-".join(methods), seeds[0])
     save_config(cfg, run_dir / "config.yaml")
     results = _run_parallel(jobs, args.jobs or os.cpu_count() or 1, quiet=args.json)
     _write_evals(run_dir, cfg, results)
     _write_policies(run_dir, cfg, results)
     table = []
-    for gamma in args.gamma:
+    for gamma in gammas:
         for method in methods:
             group = sorted(
                 (r for r in results if r.method == method and r.gamma == gamma),
@@ -232,7 +228,7 @@ def _write_policies(run_dir: Path, cfg: Config, results: list[tabular.SeedResult
     """``policies/{method}__g{gamma}__s{seed}.png``: each final greedy policy, traps ringed."""
     import cv2
 
-    env = worlds.make(cfg.env.name, **({"layout": cfg.env.layout} if cfg.env.layout else {}))
+    env = tabular.make_env(cfg)
     for r in results:
         img = cv2.cvtColor(tabular.policy_png(env, r), cv2.COLOR_RGB2BGR)
         ok, data = cv2.imencode(".png", img)

@@ -95,6 +95,14 @@ class TabularAgent:
             self.q[idx] += self.lr * (returns[t] - self.q[idx])
 
 
+def make_env(cfg: Config, obs: str = "vector"):
+    """The configured grid world (tabular agents see the vector observation)."""
+    kwargs = {"obs": obs, "slip_prob": cfg.env.slip_prob, "horizon": cfg.env.horizon}
+    if cfg.env.layout is not None:
+        kwargs["layout"] = cfg.env.layout
+    return worlds.make(cfg.env.name, **kwargs)
+
+
 def run_episode(env, model: GridModel, agent: TabularAgent, greedy: bool, seed: int | None):
     """One episode; returns ``(states, actions, rewards, keys, truncated)``."""
     _, info = env.reset(seed=seed)
@@ -167,13 +175,8 @@ def evaluate(
 
 def run_seed(cfg: Config, method: str, gamma: float, seed: int) -> SeedResult:
     """Train one tabular agent and evaluate it periodically."""
-    world = worlds.spec(cfg.env.name)
-    horizon = cfg.env.horizon or world.horizon
-    kwargs = {"obs": "vector", "slip_prob": cfg.env.slip_prob}
-    if cfg.env.layout is not None:
-        kwargs["layout"] = cfg.env.layout
-    env = worlds.make(world.short, horizon=horizon, **kwargs)
-    eval_env = worlds.make(world.short, horizon=horizon, **kwargs)
+    horizon = cfg.env.horizon or worlds.spec(cfg.env.name).horizon
+    env, eval_env = make_env(cfg), make_env(cfg)
     model = env.unwrapped.model()
     agent_rng, env_seed, eval_seed = np.random.SeedSequence([seed, 2024]).generate_state(3)
     agent = TabularAgent(
