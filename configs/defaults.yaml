@@ -19,3 +19,53 @@ tabular:
   eval_every: 50      # training episodes between greedy evaluations
   eval_episodes: 10   # greedy episodes per evaluation
   final_window: 100   # final performance = mean return of the last N greedy evaluation episodes
+
+model:
+  deter: 256              # RSSM deterministic (GRU) state size.
+  hidden: 256             # Width of the RSSM input and output blocks.
+  stoch: 16               # Number of categorical latent groups.
+  classes: 16             # Classes per latent group.
+  units: 256              # Width of MLP layers (encoder, decoder, heads, actor, critic).
+  mlp_layers: 1           # Hidden layers of every MLP and head.
+  cnn_depth: 16           # Channels of the first CNN stage (doubling per stage).
+  bins: 255               # Two-hot bins of the reward head and critic (symlog -20..20).
+  unimix: 0.01            # Uniform mixture of latent and discrete action distributions.
+  free_nats: 1.0          # Free bits applied to the dynamics and representation KL.
+  dyn_scale: 0.5          # Weight of the dynamics KL loss.
+  rep_scale: 0.1          # Weight of the representation KL loss.
+  lr: 0.0001              # World-model Adam learning rate.
+  eps: 1.0e-8             # World-model Adam epsilon.
+  clip: 1000.0            # World-model gradient norm clip.
+
+behavior:
+  horizon: 15             # Imagination horizon H.
+  discount: 1.0           # Discount gamma (1.0: the paper's undiscounted objective).
+  lam: 0.95               # Lambda of the lambda-returns.
+  entropy: 0.0003         # Actor entropy bonus.
+  slowreg: 1.0            # Weight of the slow-critic regulariser.
+  slow_fraction: 0.02     # EMA fraction of the slow critic per update.
+  retnorm_decay: 0.99     # EMA decay of the return percentiles.
+  actor_lr: 3.0e-5        # Actor Adam learning rate.
+  critic_lr: 3.0e-5       # Critic Adam learning rate.
+  eps: 1.0e-5             # Actor and critic Adam epsilon.
+  clip: 100.0             # Actor and critic gradient norm clip.
+
+train:
+  method: dreamer         # Method: dreamer (vanilla).
+  size: small             # Size preset applied (configs/size/*.yaml); for the record.
+  steps: 40000            # Environment steps to train for.
+  prefill: 1000           # Uniformly random environment steps before training starts.
+  batch: 16               # Sequences per batch B.
+  length: 64              # Sequence length T.
+  train_ratio: 512.0      # Replayed steps per environment step; updates per step = ratio / (B * T).
+  capacity: 1000000       # Replay capacity in steps.
+  chunk: 1024             # Steps per replay chunk file.
+  log_every: 500          # Environment steps between metric records.
+  eval_every: 2000        # Environment steps between greedy evaluations.
+  eval_episodes: 10       # Greedy episodes per evaluation.
+  final_window: 100       # Final performance = mean return of the last N greedy evaluation episodes.
+  checkpoint_every: 500   # Updates between checkpoints (and one at exit).
+  device: auto            # auto (CUDA when present), cpu, cuda or cuda:N.
+  precision: auto         # auto (bf16 on CUDA, fp32 on CPU), fp32 or bf16 (autocast).
+  threads: 0              # torch CPU threads; 0 = all cores.
+  compile: false          # torch.compile the world model and behaviour networks.

@@ -18,14 +18,19 @@ import numpy as np
 
 import worlds
 from dreamer_lvs import tabular
+from dreamer_lvs.checkpoint import CheckpointError
 from dreamer_lvs.config import (
+    CONFIG_DIR,
+    METHODS,
     Config,
     ConfigError,
     default_presets,
     describe,
     load_config,
+    preset_path,
     save_config,
 )
+from dreamer_lvs.envs import make_env
 from dreamer_lvs.io import atomic_write_bytes, atomic_write_json, atomic_write_text
 
 
@@ -98,7 +103,29 @@ def make_run_dir(logdir: str, world: str, method: str, seed: int) -> Path:
 
 
 # -- envs --------------------------------------------------------------------------------
+def cmd_envs_check(args: argparse.Namespace) -> int:
+    from benchmarks import world_bench
+
+    names = split_list(args.env) if args.env else [w.short for w in worlds.WORLDS]
+    for name in names:
+        worlds.spec(name)  # unknown names fail before any work
+    frames = Path(args.frames)
+    rows = world_bench.check(names, frames, seeds=args.seeds, steps=args.speed_steps)
+    if args.json:
+        print(json.dumps(rows, indent=2))
+        return 0
+    for row in rows:
+        print(
+            f"{row['env']:<10} scripted return {row['scripted_return']:.2f} "
+            f"(max {row['max_return']:g}; {row['scripted_solved']}/{row['seeds']} seeds at max)  "
+            f"step+render 64x64: {row['steps_per_s']:.0f} steps/s  frame: {row['frame']}"
+        )
+    return 0
+
+
 def cmd_envs(args: argparse.Namespace) -> int:
+    if args.check:
+        return cmd_envs_check(args)
     rows = []
     for world in worlds.WORLDS:
         spaces = {}
@@ -263,6 +290,182 @@ def print_table(table: list[dict], cfg: Config) -> None:
         print(f"       per seed (* = final greedy policy holds a transient trap): {finals}")
 
 
+# -- train / eval ------------------------------------------------------------------------
+def train_presets(world: str, size: str, method: str) -> list[Path]:
+    """Defaults, then size, world and method presets (those that exist)."""
+    presets = default_presets(world)  # defaults.yaml, world/{world}.yaml
+    size_preset = preset_path("size", size)
+    if size_preset is None:
+        known = sorted(p.stem for p in (CONFIG_DIR / "size").glob("*.yaml"))
+        raise UsageError(f"unknown size '{size}' (known: {', '.join(known)})")
+    method_preset = preset_path("method", method)
+    return [presets[0], size_preset, *presets[1:], *([method_preset] if method_preset else [])]
+
+
+def _train_overrides(args: argparse.Namespace) -> list[str]:
+    out = []
+    for flag, key in (("seed", "seed"), ("steps", "train.steps"), ("device", "train.device")):
+        value = getattr(args, flag)
+        if value is not None:
+            out.append(f"{key}={value}")
+    if getattr(args, "obs", None) is not None:
+        out.append(f"env.obs={args.obs}")
+    if getattr(args, "logdir", None) is not None:
+        out.append(f"logdir={args.logdir}")
+    return out
+
+
+def _run_folder(path: str) -> Path:
+    run_dir = Path(path)
+    if not (run_dir / "config.yaml").is_file():
+        raise UsageError(f"'{path}' is not a run folder (no config.yaml)")
+    return run_dir
+
+
+def cmd_train(args: argparse.Namespace) -> int:
+    from dreamer_lvs.trainer import Trainer
+
+    if args.resume is not None:
+        explicit = [
+            f
+            for f in ("env", "method", "size", "obs", "logdir", "config")
+            if getattr(args, f) not in (None, [])
+        ]
+        if explicit:
+            raise UsageError(f"--resume takes the run's own config; drop --{explicit[0]}")
+        run_dir = _run_folder(args.resume)
+        overrides = [*args.set, *_train_overrides(args)]
+        cfg = load_config([run_dir / "config.yaml"], overrides)
+    else:
+        world = worlds.spec(args.env or "cliff").short
+        method = args.method or "dreamer"
+        if method not in METHODS:
+            raise UsageError(f"unknown method '{method}' (known: {', '.join(METHODS)})")
+        presets = [*train_presets(world, args.size or "small", method), *args.config]
+        for override in args.set:
+            if override.partition("=")[0].strip() in ("env.name", "train.method"):
+                raise UsageError(f"use --env / --method instead of --set {override}")
+        overrides = [
+            *args.set,
+            *_train_overrides(args),
+            f"env.name={world}",
+            f"train.method={method}",
+        ]
+        cfg = load_config(presets, overrides)
+        run_dir = make_run_dir(cfg.logdir, world, method, cfg.seed)
+    trainer = Trainer(cfg, run_dir, resume=args.resume is not None, progress=not args.quiet)
+    save_config(cfg, run_dir / "config.yaml")
+    _print_parameters(trainer.agent, file=sys.stderr)
+    results = trainer.run()
+    if results["final_return"] is not None:
+        rate = results["final_success_rate"]
+        print(
+            f"final greedy return {results['final_return']:.3f} over the last "
+            f"{results['final_window_episodes']} evaluation episodes"
+            + (f", success rate {rate:.2f}" if rate is not None else "")
+        )
+    print(
+        f"{results['env_steps']} env steps, {results['updates']} updates, "
+        f"{results['wall_s']:.0f} s, {results['nonfinite_updates']} non-finite updates skipped"
+    )
+    print(run_dir)
+    return 0
+
+
+def _print_parameters(agent, file) -> None:
+    counts = agent.parameter_counts()
+    parts = ", ".join(f"{k} {v / 1e6:.3f}M" for k, v in counts.items() if k != "total")
+    print(f"parameters: {counts['total'] / 1e6:.3f}M ({parts})", file=file)
+
+
+def cmd_eval(args: argparse.Namespace) -> int:
+    from dreamer_lvs.checkpoint import FILENAME, load_checkpoint
+    from dreamer_lvs.trainer import build_agent, evaluate, setup_torch, world_max_return
+
+    run_dir = _run_folder(args.run_dir)
+    overrides = [f"train.device={args.device}"] if args.device else []
+    cfg = load_config([run_dir / "config.yaml"], overrides)
+    data = load_checkpoint(run_dir / FILENAME)
+    device = setup_torch(cfg)
+    env = make_env(cfg)
+    agent = build_agent(cfg, env, device)
+    try:
+        agent.load_state_dict(data["agent"])
+    except RuntimeError as exc:
+        msg = str(exc).splitlines()[0]
+        raise UsageError(f"checkpoint does not fit the run's config: {msg}") from None
+    agent.eval()
+    episodes = evaluate(agent, env, args.episodes, args.seed)
+    env.close()
+    returns = np.array([e["return"] for e in episodes])
+    best = world_max_return(cfg.env.name)
+    success = None if best is None else float(np.mean(returns >= best - 1e-6))
+    out = {
+        "mean_return": float(returns.mean()),
+        "std_return": float(returns.std()),
+        "success_rate": success,
+        "episodes": len(episodes),
+    }
+    if args.json:
+        print(json.dumps(out))
+    else:
+        rate = "n/a" if success is None else f"{success:.2f}"
+        print(
+            f"{cfg.env.name}: greedy return {out['mean_return']:.3f} +- {out['std_return']:.3f}"
+            f" over {len(episodes)} episodes, success rate {rate}"
+        )
+    return 0
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    if args.worlds:
+        from benchmarks import world_bench
+
+        rows = [
+            {"env": w.short, "steps_per_s": world_bench.step_render_speed(w.short)}
+            for w in worlds.WORLDS
+        ]
+        if args.json:
+            print(json.dumps(rows))
+        else:
+            for row in rows:
+                print(f"{row['env']:<10} step + render 64x64: {row['steps_per_s']:.0f} steps/s")
+        return 0
+    from benchmarks import dreamer_bench
+
+    sizes = split_list(args.size)
+    for size in sizes:
+        train_presets("cliff", size, "dreamer")  # unknown sizes fail here
+    load_config(train_presets("cliff", sizes[0], "dreamer"), args.set)  # bad overrides too
+    rows = dreamer_bench.run(sizes, args.device, args.set, args.updates, args.threads)
+    if args.json:
+        keys = (
+            "size",
+            "device",
+            "updates_per_s",
+            "env_steps_per_s",
+            "peak_rss_mb",
+            "flops_per_update",
+            "peak_fraction",
+        )
+        out = [
+            {k: r[k] for k in keys} | {"extra": {k: v for k, v in r.items() if k not in keys}}
+            for r in rows
+        ]
+        print(json.dumps(out[0] if len(out) == 1 else out))
+        return 0
+    for r in rows:
+        print(
+            f"{r['size']:<7} {r['device']:<5} {r['precision']}  batch {r['batch'][0]}x"
+            f"{r['batch'][1]} {r['image_size']}px  {r['parameters'] / 1e6:.2f}M params  "
+            f"{r['updates_per_s']:.3f} updates/s ({r['s_per_update']:.2f} s/update)  "
+            f"{r['env_steps_per_s']:.2f} env steps/s  peak {r['peak_rss_mb']:.0f} MB  "
+            f"{r['flops_per_update'] / 1e9:.0f} GFLOP/update = {r['peak_fraction']:.0%} of "
+            f"{r['peak_flops'] / 1e9:.0f} GFLOP/s peak"
+        )
+    return 0
+
+
 def config_keys_help() -> str:
     """The config keys, their types, defaults and help, for ``--help`` epilogs."""
     lines = ["config keys (--set KEY=VALUE):"]
@@ -283,7 +486,42 @@ def build_parser() -> Parser:
 
     envs = sub.add_parser("envs", help="list every registered world")
     envs.add_argument("--json", action="store_true", help="print a JSON list")
+    envs.add_argument(
+        "--check",
+        action="store_true",
+        help="run each world's scripted policy (10 seeds) and time step + render at 64x64",
+    )
+    envs.add_argument("--env", nargs="+", default=None, help="with --check: these worlds only")
+    envs.add_argument("--seeds", type=positive_int, default=10, help="--check seeds (10)")
+    envs.add_argument(
+        "--speed-steps", type=positive_int, default=2000, help="--check timed steps (2000)"
+    )
+    envs.add_argument(
+        "--frames", default="logs/frames", help="--check: folder for one PNG frame per world"
+    )
     envs.set_defaults(func=cmd_envs)
+
+    bench = sub.add_parser(
+        "bench",
+        help="speed of the Dreamer update and loop per size (or of the worlds)",
+        description="Per size preset, in a fresh process: gradient updates per second, "
+        "environment steps per second in the full training loop, peak memory, FLOPs per "
+        "update and the achieved fraction of the measured matrix-product peak.",
+    )
+    bench.add_argument("--size", nargs="+", default=["xs"], help="size presets (xs)")
+    bench.add_argument("--device", default="auto", help="auto (default), cpu, cuda")
+    bench.add_argument("--updates", type=positive_int, default=12, help="timed updates (12)")
+    bench.add_argument("--threads", type=non_negative_int, default=0, help="torch threads")
+    bench.add_argument("--worlds", action="store_true", help="benchmark the worlds instead")
+    bench.add_argument("--json", action="store_true", help="print JSON")
+    bench.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="config override applied to every size (repeatable)",
+    )
+    bench.set_defaults(func=cmd_bench)
 
     tab = sub.add_parser(
         "tabular",
@@ -344,6 +582,49 @@ def build_parser() -> Parser:
     )
     tab.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     tab.set_defaults(func=cmd_tabular)
+
+    tr = sub.add_parser(
+        "train",
+        help="train Dreamer on a world (pixels or vectors)",
+        description="Train a Dreamer agent; creates one run folder inside --logdir and "
+        "prints its path as the last line. Presets merge in order: defaults, size, world, "
+        "method, --config files, then --set overrides.",
+        epilog=config_keys_help(),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    tr.add_argument("--env", default=None, help="world short name or id (default cliff)")
+    tr.add_argument("--method", default=None, help=f"one of {', '.join(METHODS)} (dreamer)")
+    tr.add_argument("--obs", choices=("pixels", "vector"), default=None, help="observations")
+    tr.add_argument("--size", default=None, help="size preset: tiny, small, xs, medium, large")
+    tr.add_argument("--seed", type=non_negative_int, default=None, help="random seed (0)")
+    tr.add_argument("--steps", type=positive_int, default=None, help="environment steps")
+    tr.add_argument("--logdir", default=None, help="folder for run folders (logs)")
+    tr.add_argument("--device", default=None, help="auto (default), cpu, cuda, cuda:N")
+    tr.add_argument("--resume", default=None, metavar="RUN_DIR", help="continue a run")
+    tr.add_argument("--quiet", action="store_true", help="no progress bar")
+    tr.add_argument(
+        "--config",
+        action="append",
+        default=[],
+        metavar="YAML",
+        help="extra YAML preset (repeatable)",
+    )
+    tr.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="config override, e.g. --set behavior.discount=0.997 (repeatable)",
+    )
+    tr.set_defaults(func=cmd_train)
+
+    ev = sub.add_parser("eval", help="greedy evaluation of a trained run")
+    ev.add_argument("run_dir", metavar="RUN_DIR", help="a run folder made by train")
+    ev.add_argument("--episodes", type=positive_int, default=10, help="episodes (10)")
+    ev.add_argument("--seed", type=non_negative_int, default=0, help="first episode seed (0)")
+    ev.add_argument("--device", default=None, help="auto, cpu, cuda (default: the run's)")
+    ev.add_argument("--json", action="store_true", help="print one JSON object")
+    ev.set_defaults(func=cmd_eval)
     return parser
 
 
@@ -352,7 +633,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return args.func(args)
-    except (UsageError, ConfigError, ValueError, OSError) as err:
+    except (UsageError, ConfigError, CheckpointError, ValueError, OSError) as err:
         print(f"dreamer-lvs: error: {err}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

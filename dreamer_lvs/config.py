@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import re
 import types
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -105,6 +106,129 @@ class TabularConfig:
 
 
 @dataclass(frozen=True)
+class ModelConfig:
+    """The world model (DreamerV3 names; the size presets in configs/size/ set the widths)."""
+
+    deter: int = _opt(256, "RSSM deterministic (GRU) state size.")
+    hidden: int = _opt(256, "Width of the RSSM input and output blocks.")
+    stoch: int = _opt(16, "Number of categorical latent groups.")
+    classes: int = _opt(16, "Classes per latent group.")
+    units: int = _opt(256, "Width of MLP layers (encoder, decoder, heads, actor, critic).")
+    mlp_layers: int = _opt(1, "Hidden layers of every MLP and head.")
+    cnn_depth: int = _opt(16, "Channels of the first CNN stage (doubling per stage).")
+    bins: int = _opt(255, "Two-hot bins of the reward head and critic (symlog -20..20).")
+    unimix: float = _opt(0.01, "Uniform mixture of latent and discrete action distributions.")
+    free_nats: float = _opt(1.0, "Free bits applied to the dynamics and representation KL.")
+    dyn_scale: float = _opt(0.5, "Weight of the dynamics KL loss.")
+    rep_scale: float = _opt(0.1, "Weight of the representation KL loss.")
+    lr: float = _opt(1e-4, "World-model Adam learning rate.")
+    eps: float = _opt(1e-8, "World-model Adam epsilon.")
+    clip: float = _opt(1000.0, "World-model gradient norm clip.")
+
+    def __post_init__(self):
+        for key in ("deter", "hidden", "stoch", "classes", "units", "cnn_depth", "bins"):
+            _require(getattr(self, key) > 0, f"model.{key}", "must be positive", getattr(self, key))
+        _require(self.mlp_layers >= 0, "model.mlp_layers", "must be >= 0", self.mlp_layers)
+        _require(0 <= self.unimix < 1, "model.unimix", "must lie in [0, 1)", self.unimix)
+        for key in ("lr", "eps", "clip"):
+            _require(getattr(self, key) > 0, f"model.{key}", "must be positive", getattr(self, key))
+
+
+@dataclass(frozen=True)
+class BehaviorConfig:
+    """Actor-critic learning in imagination."""
+
+    horizon: int = _opt(15, "Imagination horizon H.")
+    discount: float = _opt(1.0, "Discount gamma (1.0: the paper's undiscounted objective).")
+    lam: float = _opt(0.95, "Lambda of the lambda-returns.")
+    entropy: float = _opt(3e-4, "Actor entropy bonus.")
+    slowreg: float = _opt(1.0, "Weight of the slow-critic regulariser.")
+    slow_fraction: float = _opt(0.02, "EMA fraction of the slow critic per update.")
+    retnorm_decay: float = _opt(0.99, "EMA decay of the return percentiles.")
+    actor_lr: float = _opt(3e-5, "Actor Adam learning rate.")
+    critic_lr: float = _opt(3e-5, "Critic Adam learning rate.")
+    eps: float = _opt(1e-5, "Actor and critic Adam epsilon.")
+    clip: float = _opt(100.0, "Actor and critic gradient norm clip.")
+
+    def __post_init__(self):
+        _require(self.horizon > 0, "behavior.horizon", "must be positive", self.horizon)
+        _require(0 < self.discount <= 1, "behavior.discount", "must lie in (0, 1]", self.discount)
+        _require(0 <= self.lam <= 1, "behavior.lam", "must lie in [0, 1]", self.lam)
+        _require(
+            0 < self.slow_fraction <= 1,
+            "behavior.slow_fraction",
+            "must lie in (0, 1]",
+            self.slow_fraction,
+        )
+        for key in ("actor_lr", "critic_lr", "eps", "clip"):
+            _require(
+                getattr(self, key) > 0, f"behavior.{key}", "must be positive", getattr(self, key)
+            )
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """The training loop."""
+
+    method: str = _opt("dreamer", "Method: dreamer (vanilla).")
+    size: str = _opt("small", "Size preset applied (configs/size/*.yaml); for the record.")
+    steps: int = _opt(40000, "Environment steps to train for.")
+    prefill: int = _opt(1000, "Uniformly random environment steps before training starts.")
+    batch: int = _opt(16, "Sequences per batch B.")
+    length: int = _opt(64, "Sequence length T.")
+    train_ratio: float = _opt(
+        512.0, "Replayed steps per environment step; updates per step = ratio / (B * T)."
+    )
+    capacity: int = _opt(1_000_000, "Replay capacity in steps.")
+    chunk: int = _opt(1024, "Steps per replay chunk file.")
+    log_every: int = _opt(500, "Environment steps between metric records.")
+    eval_every: int = _opt(2000, "Environment steps between greedy evaluations.")
+    eval_episodes: int = _opt(10, "Greedy episodes per evaluation.")
+    final_window: int = _opt(
+        100, "Final performance = mean return of the last N greedy evaluation episodes."
+    )
+    checkpoint_every: int = _opt(500, "Updates between checkpoints (and one at exit).")
+    device: str = _opt("auto", "auto (CUDA when present), cpu, cuda or cuda:N.")
+    precision: str = _opt("auto", "auto (bf16 on CUDA, fp32 on CPU), fp32 or bf16 (autocast).")
+    threads: int = _opt(0, "torch CPU threads; 0 = all cores.")
+    compile: bool = _opt(False, "torch.compile the world model and behaviour networks.")
+
+    def __post_init__(self):
+        _require(self.method in METHODS, "train.method", f"must be one of {METHODS}", self.method)
+        for key in (
+            "steps",
+            "batch",
+            "length",
+            "capacity",
+            "chunk",
+            "log_every",
+            "eval_every",
+            "final_window",
+            "checkpoint_every",
+        ):
+            _require(getattr(self, key) > 0, f"train.{key}", "must be positive", getattr(self, key))
+        for key in ("prefill", "eval_episodes", "threads"):
+            _require(getattr(self, key) >= 0, f"train.{key}", "must be >= 0", getattr(self, key))
+        _require(self.train_ratio > 0, "train.train_ratio", "must be positive", self.train_ratio)
+        _require(
+            self.precision in ("auto", "fp32", "bf16"),
+            "train.precision",
+            "must be auto, fp32 or bf16",
+            self.precision,
+        )
+        _require(
+            re.fullmatch(r"auto|cpu|cuda(:\d+)?", self.device) is not None,
+            "train.device",
+            "must be auto, cpu, cuda or cuda:N",
+            self.device,
+        )
+
+
+METHODS = ("dreamer",)
+"""Dreamer-family methods of ``train.method``."""
+
+
+@dataclass(frozen=True)
 class Config:
     """A whole run."""
 
@@ -112,6 +236,9 @@ class Config:
     logdir: str = _opt("logs", "Folder under which run folders are created.")
     env: EnvConfig = _section(EnvConfig, "The environment.")
     tabular: TabularConfig = _section(TabularConfig, "The tabular Monte Carlo agent.")
+    model: ModelConfig = _section(ModelConfig, "The world model.")
+    behavior: BehaviorConfig = _section(BehaviorConfig, "Actor-critic learning in imagination.")
+    train: TrainConfig = _section(TrainConfig, "The Dreamer training loop.")
 
     def __post_init__(self):
         _require(self.seed >= 0, "seed", "must be non-negative", self.seed)
@@ -134,6 +261,7 @@ class _Mismatch(Exception):
     """Internal: a value does not fit a type."""
 
 
+_SCIENTIFIC = re.compile(r"[-+]?(\d+\.?\d*|\.\d+)[eE][-+]?\d+")
 _NULLS = frozenset({"null", "Null", "NULL", "~", "None"})
 
 
@@ -214,6 +342,8 @@ def _coerce_scalar(value: Any, tp: Any) -> Any:
         return value
     if tp is float and isinstance(value, int | float) and not isinstance(value, bool):
         return float(value)
+    if tp is float and isinstance(value, str) and _SCIENTIFIC.fullmatch(value.strip()):
+        return float(value)  # YAML 1.1 reads '1e-4' as a string
     if tp is str and isinstance(value, str | int | float | bool):
         return str(value)
     if tp is Any or (

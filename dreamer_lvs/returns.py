@@ -1,6 +1,6 @@
 """Return maths as pure functions.
 
-Shape legend: T time steps of one episode.
+Shape legend: T time steps of one episode; H imagination horizon, N start states.
 """
 
 from __future__ import annotations
@@ -9,6 +9,7 @@ from collections.abc import Hashable, Sequence
 from typing import NamedTuple
 
 import numpy as np
+import torch
 
 
 class LVSplit(NamedTuple):
@@ -85,3 +86,38 @@ def lvs_split(rewards: np.ndarray, keys: Sequence[Hashable], discount: float = 1
     rv = returns - returns[last_index]  # (T,)
     lv = np.where(last, returns, 0.0)  # (T,)
     return LVSplit(rv=rv, lv=lv, last=last, last_index=last_index)
+
+
+def lambda_return(
+    reward: torch.Tensor,
+    cont: torch.Tensor,
+    next_value: torch.Tensor,
+    discount: float,
+    lam: float,
+) -> torch.Tensor:
+    """TD(lambda) returns of an imagined trajectory, bootstrapped at its end.
+
+    For states ``s_0 .. s_H``: ``R_t = r_{t+1} + discount * c_{t+1} * ((1 - lam) v(s_{t+1})
+    + lam * R_{t+1})`` with ``R_H = v(s_H)``.
+
+    Args:
+        reward: ``(H, N)`` ``r_{t+1}``, the reward on arriving in ``s_{t+1}``.
+        cont: ``(H, N)`` ``c_{t+1}``, 0 where ``s_{t+1}`` is terminal.
+        next_value: ``(H, N)`` ``v(s_{t+1})``; its last row is the bootstrap ``v(s_H)``.
+        discount: gamma.
+        lam: lambda.
+
+    Returns:
+        ``(H, N)`` the returns ``R_0 .. R_{H-1}``.
+    """
+    if not (reward.shape == cont.shape == next_value.shape):
+        raise ValueError(
+            f"lambda_return: reward {tuple(reward.shape)}, cont {tuple(cont.shape)}, "
+            f"next_value {tuple(next_value.shape)} must match"
+        )
+    out = []
+    last = next_value[-1]  # (N,)
+    for t in range(reward.shape[0] - 1, -1, -1):
+        last = reward[t] + discount * cont[t] * ((1 - lam) * next_value[t] + lam * last)
+        out.append(last)
+    return torch.stack(out[::-1], 0)

@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 import worlds
+from dreamer_lvs import envs
 from dreamer_lvs.config import Config  # noqa: F401
 from dreamer_lvs.returns import discounted_returns, lvs_split
 from dreamer_lvs.traps import detect_cycle, find_traps
@@ -97,10 +98,7 @@ class TabularAgent:
 
 def make_env(cfg: Config, obs: str = "vector"):
     """The configured grid world (tabular agents see the vector observation)."""
-    kwargs = {"obs": obs, "slip_prob": cfg.env.slip_prob, "horizon": cfg.env.horizon}
-    if cfg.env.layout is not None:
-        kwargs["layout"] = cfg.env.layout
-    return worlds.make(cfg.env.name, **kwargs)
+    return envs.make_env(cfg, obs)
 
 
 def run_episode(env, model: GridModel, agent: TabularAgent, greedy: bool, seed: int | None):

@@ -174,3 +174,67 @@ def test_integer_state_keys():
 def test_length_mismatch_raises():
     with pytest.raises(ValueError, match="differ in length: 3 vs 2"):
         lvs_split([0, 1], ["A", "B", "C"])
+
+
+# ------------------------------------------------------------------ lambda-returns
+
+
+def _lambda_oracle(rewards, conts, values, gamma, lam):
+    """Written out by hand: R_t = r_{t+1} + g c_{t+1} ((1 - l) v_{t+1} + l R_{t+1}), R_H = v_H."""
+    H = len(rewards)
+    R = [0.0] * (H + 1)
+    R[H] = values[H - 1]
+    for t in reversed(range(H)):
+        R[t] = rewards[t] + gamma * conts[t] * ((1 - lam) * values[t] + lam * R[t + 1])
+    return R[:H]
+
+
+def test_lambda_return_three_steps_by_hand():
+    import torch
+
+    from dreamer_lvs.returns import lambda_return
+
+    reward = torch.tensor([[0.0], [1.0], [0.0]])
+    cont = torch.tensor([[1.0], [1.0], [1.0]])
+    value = torch.tensor([[0.5], [0.2], [2.0]])  # v(s1), v(s2), v(s3)
+    # R2 = 0 + 0.9 * 2.0 = 1.8
+    # R1 = 1 + 0.9 * (0.5 * 0.2 + 0.5 * 1.8) = 1.9
+    # R0 = 0 + 0.9 * (0.5 * 0.5 + 0.5 * 1.9) = 1.08
+    out = lambda_return(reward, cont, value, discount=0.9, lam=0.5)
+    assert torch.allclose(out[:, 0], torch.tensor([1.08, 1.9, 1.8]))
+
+
+def test_lambda_return_matches_oracle_with_terminal_and_edges():
+    import numpy as np
+    import torch
+
+    from dreamer_lvs.returns import lambda_return
+
+    rng = np.random.default_rng(0)
+    H, N = 6, 5
+    reward = rng.normal(size=(H, N))
+    cont = (rng.random((H, N)) > 0.3).astype(float)
+    value = rng.normal(size=(H, N))
+    for gamma, lam in [(1.0, 0.95), (0.99, 0.0), (0.9, 1.0)]:
+        out = lambda_return(
+            torch.tensor(reward), torch.tensor(cont), torch.tensor(value), gamma, lam
+        ).numpy()
+        for n in range(N):
+            expected = _lambda_oracle(reward[:, n], cont[:, n], value[:, n], gamma, lam)
+            assert np.allclose(out[:, n], expected)
+    # lam = 0: one-step TD targets; lam = 1 with no terminal: discounted sum plus bootstrap.
+    ones = torch.ones(H, 1)
+    td = lambda_return(torch.tensor(reward[:, :1]), ones, torch.tensor(value[:, :1]), 0.9, 0.0)
+    assert np.allclose(td[:, 0].numpy(), reward[:, 0] + 0.9 * value[:, 0])
+    mc = lambda_return(torch.tensor(reward[:, :1]), ones, torch.tensor(value[:, :1]), 1.0, 1.0)
+    assert np.isclose(mc[0, 0].item(), reward[:, 0].sum() + value[-1, 0])
+
+
+def test_lambda_return_shape_mismatch_is_an_error():
+    import pytest
+    import torch
+
+    from dreamer_lvs.returns import lambda_return
+
+    with pytest.raises(ValueError, match="must match"):
+        lambda_return(torch.zeros(3, 2), torch.zeros(3, 2), torch.zeros(4, 2), 1.0, 0.95)

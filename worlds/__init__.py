@@ -39,6 +39,30 @@ WORLDS: tuple[WorldSpec, ...] = (
         3.0,
         "collect the three green diamonds; dead and slip areas",
     ),
+    WorldSpec(
+        "worlds/DoomNavigation-v0",
+        "doom",
+        "worlds.doom:DoomNavigation",
+        300,
+        1.0,
+        "ViZDoom: reach the green pad; short red corridor with shooting guards, safe detour",
+    ),
+    WorldSpec(
+        "worlds/JacoGrasp-v0",
+        "jaco",
+        "worlds.jaco:JacoGrasp",
+        100,
+        1.0,
+        "grasp the red cube past the gray wall; random moves on the straight line (p=0.4)",
+    ),
+    WorldSpec(
+        "worlds/YoubotCover-v0",
+        "youbot",
+        "worlds.youbot:YoubotCover",
+        200,
+        6.0,
+        "cover the room's six floor cells with a youBot-like base; -0.1 per wall hit",
+    ),
 )
 
 for _spec in WORLDS:

@@ -386,6 +386,13 @@ class GridWorld(gym.Env):
         """Optimal value and policy of this world by :func:`value_iteration`."""
         return value_iteration(self.model())
 
+    def scripted_action(self) -> int:
+        """The optimal action in the current state (privileged: uses the exact model)."""
+        if getattr(self, "_scripted", None) is None:
+            self._scripted = (self.model().index, self.solve()[1])
+        index, policy = self._scripted
+        return int(policy[index[self.state]])
+
     def _build_model(self) -> GridModel:
         cells = [
             (x, y)

@@ -1,0 +1,1 @@
+"""Benchmarks: Dreamer update and loop speed (dreamer_bench), world speed and checks."""

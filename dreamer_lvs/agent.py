@@ -1,0 +1,219 @@
+"""The Dreamer agent: world model + behaviour, their optimisers, one update, and acting.
+
+Shape legend: B batch, T time, A action size, F feature.
+"""
+
+from __future__ import annotations
+
+import contextlib
+
+import gymnasium as gym
+import numpy as np
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+from dreamer_lvs.behavior import ImagBehavior
+from dreamer_lvs.networks import count_parameters, init_weights
+from dreamer_lvs.rssm import State
+from dreamer_lvs.world_model import ObsSpec, WorldModel
+
+LOSS_SCALES_KEYS = ("image", "vector", "reward", "cont", "dyn", "rep")
+
+
+def action_size(space: gym.Space) -> tuple[int, bool]:
+    """``(A, discrete)`` of a Discrete or 1-D Box action space."""
+    if isinstance(space, gym.spaces.Discrete):
+        return int(space.n), True
+    if isinstance(space, gym.spaces.Box) and len(space.shape) == 1:
+        return int(space.shape[0]), False
+    raise ValueError(f"unsupported action space {space} (Discrete or 1-D Box)")
+
+
+def make_behavior(method: str, feat: int, actions: int, discrete: bool, cfg) -> nn.Module:
+    """The behaviour learner of ``train.method`` (the seam where LVS and TA plug in)."""
+    if method == "dreamer":
+        return ImagBehavior(feat, actions, discrete, cfg.model, cfg.behavior)
+    raise ValueError(f"unknown method '{method}'")
+
+
+class Agent(nn.Module):
+    """World model, behaviour and optimisers.
+
+    Args:
+        obs: observation spec.
+        action_space: the environment's action space.
+        cfg: the run ``Config``.
+        device: torch device.
+    """
+
+    def __init__(self, obs: ObsSpec, action_space: gym.Space, cfg, device: torch.device):
+        super().__init__()
+        self.cfg, self.device = cfg, device
+        self.action_space = action_space
+        self.actions, self.discrete = action_size(action_space)
+        if not self.discrete:
+            low, high = action_space.low, action_space.high
+            self.action_low, self.action_high = np.asarray(low), np.asarray(high)
+        self.wm = WorldModel(obs, self.actions, cfg.model)
+        feat = self.wm.rssm.feat_dim
+        self.behavior = make_behavior(cfg.train.method, feat, self.actions, self.discrete, cfg)
+        init_weights(self)
+        self.to(device)
+        m, b = cfg.model, cfg.behavior
+        fused = {"fused": True} if device.type in ("cpu", "cuda") else {}
+        self.opts = {
+            "model": torch.optim.Adam(self.wm.parameters(), m.lr, eps=m.eps, **fused),
+            "actor": torch.optim.Adam(
+                self.behavior.actor.parameters(), b.actor_lr, eps=b.eps, **fused
+            ),
+            "critic": torch.optim.Adam(
+                self.behavior.critic.net.parameters(), b.critic_lr, eps=b.eps, **fused
+            ),
+        }
+        self.clips = {"model": m.clip, "actor": b.clip, "critic": b.clip}
+        self.loss_scales = {
+            "image": 1.0,
+            "vector": 1.0,
+            "reward": 1.0,
+            "cont": 1.0,
+            "dyn": m.dyn_scale,
+            "rep": m.rep_scale,
+        }
+        self.bf16 = precision_is_bf16(cfg.train.precision, device)
+        self.nonfinite = 0
+
+    def autocast(self):
+        if not self.bf16:
+            return contextlib.nullcontext()
+        return torch.autocast(self.device.type, dtype=torch.bfloat16)
+
+    def parameter_counts(self) -> dict[str, int]:
+        """Trainable parameters per part."""
+        wm = self.wm
+        parts = {
+            "encoder": [getattr(wm, "cnn", None), getattr(wm, "mlp", None)],
+            "rssm": [wm.rssm],
+            "decoder": [getattr(wm, "image_decoder", None), getattr(wm, "vector_decoder", None)],
+            "reward": [wm.reward_head],
+            "cont": [wm.cont_head],
+            "actor": [self.behavior.actor],
+            "critic": [self.behavior.critic.net],
+        }
+        counts = {k: sum(count_parameters(m) for m in v if m is not None) for k, v in parts.items()}
+        counts["total"] = sum(counts.values())
+        return counts
+
+    # ---------------------------------------------------------------- update
+
+    def _step(self, name: str, loss: torch.Tensor, params) -> bool:
+        """Backward and clipped step of one optimiser; False (and no step) if not finite."""
+        opt = self.opts[name]
+        opt.zero_grad(set_to_none=True)
+        if not torch.isfinite(loss):
+            self.nonfinite += 1
+            return False
+        loss.backward()
+        norm = nn.utils.clip_grad_norm_(params, self.clips[name])
+        if not torch.isfinite(norm):
+            opt.zero_grad(set_to_none=True)
+            self.nonfinite += 1
+            return False
+        opt.step()
+        return True
+
+    def train_step(self, batch: dict[str, torch.Tensor]) -> dict[str, float]:
+        """One gradient update of the world model, then of actor and critic.
+
+        Args:
+            batch: ``(B, T, ...)`` tensors on the device (see :meth:`WorldModel.loss`).
+
+        Returns:
+            Losses and metrics as floats.
+        """
+        with self.autocast():
+            losses, metrics, post = self.wm.loss(batch)
+            assert set(losses) <= set(self.loss_scales), (sorted(losses), sorted(self.loss_scales))
+            model_loss = sum(self.loss_scales[k] * v for k, v in losses.items())
+        ok = self._step("model", model_loss, self.wm.parameters())
+        start = {k: v.detach().flatten(0, 1) for k, v in post.items()}  # (N, ...)
+        start_cont = 1.0 - batch["is_terminal"].flatten().float()  # (N,)
+        with self.autocast():
+            ac_losses, ac_metrics = self.behavior.loss(self.wm, start, start_cont)
+        ok &= self._step("actor", ac_losses["actor"], self.behavior.actor.parameters())
+        ok &= self._step("critic", ac_losses["critic"], self.behavior.critic.net.parameters())
+        if ok:
+            self.behavior.critic.update_slow(self.cfg.behavior.slow_fraction)
+        out = {f"loss/{k}": v for k, v in losses.items()}
+        out["loss/model"] = model_loss
+        out.update({f"loss/{k}": v for k, v in ac_losses.items()})
+        out.update(metrics)
+        out.update(ac_metrics)
+        values = torch.stack([v.detach().float() for v in out.values()]).cpu().tolist()
+        result = dict(zip(out, values, strict=True))
+        result["update_ok"] = float(ok)
+        return result
+
+    # ---------------------------------------------------------------- acting
+
+    def initial_carry(self) -> tuple[State, torch.Tensor]:
+        """Model state and previous action of a fresh acting stream (batch 1)."""
+        state = self.wm.rssm.initial(1)
+        return state, torch.zeros(1, self.actions, device=self.device)
+
+    @torch.no_grad()
+    def act(
+        self,
+        obs: dict[str, np.ndarray],
+        is_first: bool,
+        carry: tuple[State, torch.Tensor],
+        greedy: bool = False,
+    ):
+        """One acting step: observe ``obs`` (the action in ``carry`` led to it), pick an action.
+
+        Returns:
+            ``(env_action, model_action (1, A), carry)``.
+        """
+        state, prev_action = carry
+        tensors = {
+            k: torch.as_tensor(np.asarray(v)[None], device=self.device) for k, v in obs.items()
+        }
+        first = torch.tensor([is_first], device=self.device)
+        with self.autocast():
+            embed = self.wm.encode(tensors)
+            state, _ = self.wm.rssm.obs_step(state, prev_action, embed, first, greedy=greedy)
+            action = self.behavior.policy(self.wm.rssm.feature(state), greedy=greedy).float()
+        state = {k: v.float() for k, v in state.items()}
+        return self.env_action(action), action, (state, action)
+
+    def env_action(self, action: torch.Tensor):
+        """Model action ``(1, A)`` -> an action of the environment's space."""
+        if self.discrete:
+            return int(action[0].argmax())
+        unit = action[0].cpu().numpy()
+        return self.action_low + (unit + 1) / 2 * (self.action_high - self.action_low)
+
+    def model_action(self, env_action) -> np.ndarray:
+        """An environment action -> the model's ``(A,)`` vector (one-hot or in [-1, 1])."""
+        if self.discrete:
+            return F.one_hot(torch.tensor(int(env_action)), self.actions).numpy().astype(np.float32)
+        a = np.asarray(env_action, dtype=np.float32)
+        return (2 * (a - self.action_low) / (self.action_high - self.action_low) - 1).astype(
+            np.float32
+        )
+
+
+def precision_is_bf16(precision: str, device: torch.device) -> bool:
+    """``auto`` means bf16 on CUDA and fp32 on CPU."""
+    if precision == "auto":
+        return device.type == "cuda"
+    return precision == "bf16"
+
+
+def resolve_device(name: str) -> torch.device:
+    """``auto`` -> CUDA when available, else CPU; errors name what is missing."""
+    if name == "auto":
+        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    if name.startswith("cuda") and not torch.cuda.is_available():
+        raise ValueError(f"device '{name}' requested but CUDA is not available")
+    return torch.device(name)

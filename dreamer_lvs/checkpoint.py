@@ -1,0 +1,86 @@
+"""Checkpoints: model, optimisers, counters and RNG states in one atomic file.
+
+A checkpoint is a ``torch.save`` dict loaded back with ``weights_only=True``; it carries a
+format tag and the resolved config, and is checked on load so that a foreign, corrupted or
+incompatible file gives one clear error instead of a traceback.
+"""
+
+from __future__ import annotations
+
+import io
+import pickle
+import zipfile
+from pathlib import Path
+from typing import Any
+
+import torch
+
+from dreamer_lvs.io import atomic_write_bytes
+
+FORMAT = "dreamer-lvs/checkpoint"
+VERSION = 1
+FILENAME = "checkpoint.pt"
+
+# Config sections that must agree between a checkpoint and a resumed run.
+COMPATIBLE_SECTIONS = ("env", "model", "behavior")
+COMPATIBLE_TRAIN_KEYS = ("method", "batch", "length", "capacity", "chunk")
+
+
+class CheckpointError(ValueError):
+    """A checkpoint that cannot be used, described in one line."""
+
+
+def save_checkpoint(path: str | Path, payload: dict[str, Any]) -> None:
+    """Write ``payload`` (plus the format tag) atomically to ``path``."""
+    buffer = io.BytesIO()
+    torch.save({"format": FORMAT, "version": VERSION, **payload}, buffer)
+    atomic_write_bytes(path, buffer.getvalue())
+
+
+def load_checkpoint(path: str | Path) -> dict[str, Any]:
+    """Read and validate a checkpoint (``weights_only=True``).
+
+    Raises:
+        CheckpointError: missing, unreadable, corrupted or foreign file.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise CheckpointError(f"no checkpoint at '{path}'")
+    try:
+        data = torch.load(path, map_location="cpu", weights_only=True)
+    except (
+        OSError,
+        RuntimeError,
+        EOFError,
+        ValueError,
+        pickle.UnpicklingError,
+        zipfile.BadZipFile,
+        KeyError,
+        AttributeError,
+    ) as exc:
+        reason = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise CheckpointError(f"checkpoint '{path}' is corrupted or unreadable: {reason}") from None
+    if not isinstance(data, dict) or data.get("format") != FORMAT:
+        raise CheckpointError(f"'{path}' is not a dreamer-lvs checkpoint")
+    if data.get("version") != VERSION:
+        raise CheckpointError(
+            f"checkpoint '{path}' has format version {data.get('version')}, expected {VERSION}"
+        )
+    for key in ("agent", "optimisers", "counters", "rng", "config"):
+        if key not in data:
+            raise CheckpointError(f"checkpoint '{path}' lacks '{key}'")
+    return data
+
+
+def incompatibilities(saved: dict[str, Any], current: dict[str, Any]) -> list[str]:
+    """Dotted keys whose values differ between a checkpoint's config and a resumed one."""
+    diffs = []
+    for section in COMPATIBLE_SECTIONS:
+        a, b = saved.get(section, {}), current.get(section, {})
+        for key in sorted(set(a) | set(b)):
+            if a.get(key) != b.get(key):
+                diffs.append(f"{section}.{key}")
+    for key in COMPATIBLE_TRAIN_KEYS:
+        if saved.get("train", {}).get(key) != current.get("train", {}).get(key):
+            diffs.append(f"train.{key}")
+    return diffs

@@ -1,0 +1,388 @@
+"""The training loop: collect, replay, update, evaluate, checkpoint. One explicit loop.
+
+Run folder layout (``logs/{world}__{method}__{seed}__{time}/``): ``config.yaml``,
+``metrics.jsonl``, ``episodes.jsonl``, ``evals.jsonl``, ``results.json``,
+``tensorboard/``, ``replay/chunk-*.npz``, ``checkpoint.pt``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import signal
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+import worlds
+from dreamer_lvs.agent import Agent, resolve_device
+from dreamer_lvs.checkpoint import (
+    FILENAME,
+    CheckpointError,
+    incompatibilities,
+    load_checkpoint,
+    save_checkpoint,
+)
+from dreamer_lvs.config import config_to_dict
+from dreamer_lvs.envs import make_env
+from dreamer_lvs.io import atomic_write_json
+from dreamer_lvs.logger import RunLogger, read_jsonl
+from dreamer_lvs.replay import Replay
+from dreamer_lvs.world_model import ObsSpec
+
+EVAL_SEED_BASE = 1_000_000
+
+
+@dataclasses.dataclass
+class Counters:
+    """Progress of a run; saved in checkpoints and restored on resume."""
+
+    env_steps: int = 0
+    episodes: int = 0
+    updates: int = 0
+    nonfinite: int = 0
+    replay_steps: int = 0
+    evals: int = 0
+    update_credit: float = 0.0
+    wall_s: float = 0.0
+
+
+def seed_everything(seed: int) -> None:
+    """Seed torch (CPU and CUDA); components get their own numpy generators."""
+    torch.manual_seed(seed)
+
+
+def setup_torch(cfg) -> torch.device:
+    """Device and CPU thread settings."""
+    device = resolve_device(cfg.train.device)
+    if cfg.train.threads:
+        torch.set_num_threads(cfg.train.threads)
+    if device.type == "cuda":
+        torch.backends.cuda.matmul.allow_tf32 = True
+        torch.backends.cudnn.allow_tf32 = True
+    return device
+
+
+def world_max_return(name: str) -> float | None:
+    try:
+        return worlds.spec(name).max_return
+    except ValueError:
+        return None
+
+
+def to_tensors(batch: dict[str, np.ndarray], device: torch.device) -> dict[str, torch.Tensor]:
+    """Replay samples to device tensors (pinned on CUDA)."""
+    out = {}
+    for k, v in batch.items():
+        t = torch.from_numpy(np.ascontiguousarray(v))
+        if device.type == "cuda":
+            t = t.pin_memory().to(device, non_blocking=True)
+        out[k] = t
+    return out
+
+
+def build_agent(cfg, env, device: torch.device) -> Agent:
+    """An agent for ``env``'s spaces."""
+    spec = ObsSpec.from_space(env.observation_space)
+    return Agent(spec, env.action_space, cfg, device)
+
+
+def evaluate(agent: Agent, env, episodes: int, seed: int) -> list[dict[str, Any]]:
+    """Greedy episodes (argmax actions, latent modes); one dict per episode."""
+    spec = ObsSpec.from_space(env.observation_space)
+    out = []
+    for i in range(episodes):
+        obs, _ = env.reset(seed=seed + i)
+        carry = agent.initial_carry()
+        first, total, length = True, 0.0, 0
+        while True:
+            action, _, carry = agent.act(spec.split(obs), first, carry, greedy=True)
+            obs, reward, terminated, truncated, _ = env.step(action)
+            first = False
+            total += float(reward)
+            length += 1
+            if terminated or truncated:
+                break
+        out.append({"return": total, "length": length, "terminated": bool(terminated)})
+    return out
+
+
+class Trainer:
+    """Owns the environment, agent, replay and logs of one run.
+
+    Args:
+        cfg: the resolved run config.
+        run_dir: the run folder (created by the caller, holding ``config.yaml``).
+        resume: continue from ``run_dir/checkpoint.pt`` and its replay.
+        progress: show a progress bar on stderr.
+    """
+
+    def __init__(self, cfg, run_dir: str | Path, resume: bool = False, progress: bool = True):
+        self.cfg, self.dir, self.progress = cfg, Path(run_dir), progress
+        seed_everything(cfg.seed)
+        self.device = setup_torch(cfg)
+        self.env = make_env(cfg)
+        self.eval_env = make_env(cfg)
+        self.spec = ObsSpec.from_space(self.env.observation_space)
+        self.agent = build_agent(cfg, self.env, self.device)
+        t = cfg.train
+        self.replay = Replay(t.capacity, t.length, cfg.seed + 1, self.dir / "replay", t.chunk)
+        self.rng = np.random.default_rng(cfg.seed + 2)
+        self.counters = Counters()
+        self.max_return = world_max_return(cfg.env.name)
+        if resume:
+            self._restore()
+        self.logger = RunLogger(self.dir)
+        self.stop_requested = False
+        self.zero_action = np.zeros(self.agent.actions, np.float32)
+        self.last_return = math.nan
+        self.updates_at_start = self.counters.updates
+
+    # ----------------------------------------------------------- checkpoints
+
+    def checkpoint(self) -> None:
+        """Flush the replay's pending chunk, then write the checkpoint atomically."""
+        self.replay.flush()
+        self.counters.replay_steps = self.replay.steps
+        rng = {
+            "torch": torch.get_rng_state(),
+            "numpy": self.rng.bit_generator.state,
+            "replay": self.replay.rng.bit_generator.state,
+        }
+        if torch.cuda.is_available():
+            rng["cuda"] = torch.cuda.get_rng_state_all()
+        payload = {
+            "agent": self.agent.state_dict(),
+            "optimisers": {k: opt.state_dict() for k, opt in self.agent.opts.items()},
+            "counters": dataclasses.asdict(self.counters),
+            "rng": rng,
+            "config": config_to_dict(self.cfg),
+        }
+        save_checkpoint(self.dir / FILENAME, payload)
+
+    def _restore(self) -> None:
+        data = load_checkpoint(self.dir / FILENAME)
+        diffs = incompatibilities(data["config"], config_to_dict(self.cfg))
+        if diffs:
+            raise CheckpointError(
+                f"cannot resume '{self.dir}': config differs from the checkpoint in "
+                + ", ".join(diffs)
+            )
+        try:
+            self.agent.load_state_dict(data["agent"])
+            for k, opt in self.agent.opts.items():
+                opt.load_state_dict(data["optimisers"][k])
+            self.counters = Counters(**data["counters"])
+            torch.set_rng_state(data["rng"]["torch"])
+            self.rng.bit_generator.state = data["rng"]["numpy"]
+            self.replay.rng.bit_generator.state = data["rng"]["replay"]
+            if "cuda" in data["rng"] and torch.cuda.is_available():
+                torch.cuda.set_rng_state_all(data["rng"]["cuda"])
+        except (RuntimeError, KeyError, TypeError, ValueError) as exc:
+            reason = str(exc).strip().splitlines()[0]
+            raise CheckpointError(f"checkpoint in '{self.dir}' does not fit: {reason}") from None
+        self.agent.nonfinite = self.counters.nonfinite
+        self.replay.load(limit=self.counters.replay_steps)
+
+    # ------------------------------------------------------------------ loop
+
+    def _record(self, obs, action, reward, first, last, terminal) -> dict[str, np.ndarray]:
+        step = dict(self.spec.split(obs))
+        step["action"] = action
+        step["reward"] = np.float32(reward)
+        step["is_first"] = np.bool_(first)
+        step["is_last"] = np.bool_(last)
+        step["is_terminal"] = np.bool_(terminal)
+        return step
+
+    def _on_sigint(self, signum, frame) -> None:
+        self.stop_requested = True
+
+    def run(self) -> dict[str, Any]:
+        """Train until ``train.steps`` environment steps; returns the results summary."""
+        t, c = self.cfg.train, self.counters
+        ratio = t.train_ratio / (t.batch * t.length)
+        previous = signal.signal(signal.SIGINT, self._on_sigint)
+        bar = _progress(t.steps, c.env_steps, self.progress)
+        start = time.perf_counter()
+        last_log = (c.env_steps, c.updates, start)
+        try:
+            self._reset()  # on resume the interrupted episode is dropped
+            while c.env_steps < t.steps and not self.stop_requested:
+                self._collect_step()
+                # Train: train_ratio / (B * T) updates per environment step.
+                if c.env_steps >= t.prefill and len(self.replay) >= t.length:
+                    c.update_credit += ratio
+                    while c.update_credit >= 1.0:
+                        c.update_credit -= 1.0
+                        self._update()
+                # Evaluate, log, show progress.
+                if t.eval_episodes and c.env_steps % t.eval_every == 0:
+                    self._evaluate()
+                if c.env_steps % t.log_every == 0:
+                    last_log = self._log_metrics(last_log)
+                if bar is not None:
+                    bar.update(1)
+                    if c.env_steps % 25 == 0:
+                        bar.set_postfix(self._postfix(start), refresh=False)
+        finally:
+            signal.signal(signal.SIGINT, previous)
+            c.wall_s += time.perf_counter() - start
+            c.nonfinite = self.agent.nonfinite
+            self.checkpoint()
+            if bar is not None:
+                bar.close()
+        results = self.results()
+        atomic_write_json(self.dir / "results.json", results)
+        self.logger.close()
+        self.env.close()
+        self.eval_env.close()
+        return results
+
+    def _reset(self) -> None:
+        """Start a training episode: record its first step and reset the acting state."""
+        obs, _ = self.env.reset(seed=self.cfg.seed + self.counters.episodes)
+        self.obs = obs
+        self.step = self._record(obs, self.zero_action, 0.0, True, False, False)
+        self.carry = self.agent.initial_carry()
+        self.fresh = True  # the next actor call starts from the initial model state
+        self.episode_return, self.episode_length = 0.0, 0
+
+    def _collect_step(self) -> None:
+        """Act (uniformly at random during prefill), step the world, record the step."""
+        agent, c = self.agent, self.counters
+        self.replay.add(self.step)
+        if c.env_steps < self.cfg.train.prefill:
+            space = self.env.action_space
+            if agent.discrete:
+                action = int(self.rng.integers(space.n))
+            else:
+                action = self.rng.uniform(space.low, space.high).astype(np.float32)
+            model_action = agent.model_action(action)
+            self.fresh = True
+        else:
+            action, model_action, self.carry = agent.act(
+                self.spec.split(self.obs), self.fresh, self.carry
+            )
+            model_action = model_action[0].cpu().numpy()
+            self.fresh = False
+        self.obs, reward, terminated, truncated, _ = self.env.step(action)
+        c.env_steps += 1
+        self.episode_return += float(reward)
+        self.episode_length += 1
+        done = terminated or truncated
+        self.step = self._record(self.obs, model_action, reward, False, done, terminated)
+        if done:
+            self.replay.add(self.step)
+            c.episodes += 1
+            self.last_return = self.episode_return
+            self._log_episode(self.episode_return, self.episode_length, terminated)
+            self._reset()
+
+    def _postfix(self, start: float) -> dict[str, Any]:
+        c = self.counters
+        elapsed = max(time.perf_counter() - start, 1e-9)
+        return {
+            "ep": c.episodes,
+            "ret": f"{self.last_return:.2f}",
+            "upd": c.updates,
+            "upd/s": f"{(c.updates - self.updates_at_start) / elapsed:.2f}",
+        }
+
+    def _update(self) -> None:
+        c, t = self.counters, self.cfg.train
+        batch = to_tensors(self.replay.sample(t.batch), self.device)
+        metrics = self.agent.train_step(batch)
+        c.updates += 1
+        c.nonfinite = self.agent.nonfinite
+        self.logger.accumulate(metrics)
+        if c.updates % t.checkpoint_every == 0:
+            self.checkpoint()
+
+    def _log_episode(self, ret: float, length: int, terminated: bool) -> None:
+        c = self.counters
+        record = {
+            "episode": c.episodes,
+            "env_step": c.env_steps,
+            "return": ret,
+            "length": length,
+            "terminated": bool(terminated),
+            "success": self._success(ret),
+        }
+        self.logger.write("episodes", record, step=c.env_steps)
+
+    def _success(self, ret: float) -> bool | None:
+        if self.max_return is None:
+            return None
+        return bool(ret >= self.max_return - 1e-6)
+
+    def _evaluate(self) -> None:
+        c, t = self.counters, self.cfg.train
+        seed = EVAL_SEED_BASE + c.evals * t.eval_episodes
+        episodes = evaluate(self.agent, self.eval_env, t.eval_episodes, seed)
+        c.evals += 1
+        returns = [e["return"] for e in episodes]
+        successes = [self._success(r) for r in returns]
+        record = {
+            "env_step": c.env_steps,
+            "update": c.updates,
+            "mean_return": float(np.mean(returns)),
+            "success_rate": None if None in successes else float(np.mean(successes)),
+            "returns": returns,
+            "lengths": [e["length"] for e in episodes],
+        }
+        self.logger.write("evals", record, step=c.env_steps)
+
+    def _log_metrics(self, last):
+        c = self.counters
+        now = time.perf_counter()
+        steps0, updates0, t0 = last
+        dt = max(now - t0, 1e-9)
+        record = {
+            "env_step": c.env_steps,
+            "update": c.updates,
+            "episodes": c.episodes,
+            "last_return": self.last_return,
+            "env_steps_per_s": (c.env_steps - steps0) / dt,
+            "updates_per_s": (c.updates - updates0) / dt,
+            "nonfinite_updates": c.nonfinite,
+            "replay_steps": self.replay.steps,
+        }
+        record.update(self.logger.means())
+        self.logger.write("metrics", record, step=c.env_steps)
+        return c.env_steps, c.updates, now
+
+    def results(self) -> dict[str, Any]:
+        """Final performance (mean return of the last ``final_window`` greedy evaluation
+        episodes, as for the tabular agents) and the run's counters."""
+        evals = read_jsonl(self.dir / "evals.jsonl")
+        returns = [r for e in evals for r in e["returns"]][-self.cfg.train.final_window :]
+        successes = [self._success(r) for r in returns]
+        c = self.counters
+        return {
+            "env": self.cfg.env.name,
+            "method": self.cfg.train.method,
+            "seed": self.cfg.seed,
+            "final_return": float(np.mean(returns)) if returns else None,
+            "final_success_rate": (
+                float(np.mean(successes)) if returns and None not in successes else None
+            ),
+            "final_window_episodes": len(returns),
+            "env_steps": c.env_steps,
+            "episodes": c.episodes,
+            "updates": c.updates,
+            "nonfinite_updates": c.nonfinite,
+            "wall_s": c.wall_s,
+            "completed": c.env_steps >= self.cfg.train.steps,
+        }
+
+
+def _progress(total: int, initial: int, enabled: bool):
+    if not enabled:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, initial=initial, unit="step", dynamic_ncols=True, smoothing=0.05)

@@ -1,0 +1,252 @@
+"""Dreamer training end to end with the tiny preset: run folder, checkpoints, resume,
+determinism, a SIGKILL mid-run, evaluation and bad input."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from dreamer_lvs.checkpoint import load_checkpoint
+from dreamer_lvs.logger import read_jsonl
+from dreamer_lvs.replay import Replay
+
+TINY = [
+    "--size",
+    "tiny",
+    "--quiet",
+    "--set",
+    "env.image_size=16",
+    "--set",
+    "train.prefill=40",
+    "--set",
+    "train.eval_every=60",
+    "--set",
+    "train.log_every=20",
+]
+
+
+@pytest.fixture(autouse=True)
+def _home(tmp_path, monkeypatch):
+    monkeypatch.setenv("HOME", str(tmp_path / "home"))
+    monkeypatch.chdir(tmp_path)
+
+
+def train(run_cli, logdir, *extra):
+    code, out, err = run_cli(["train", "--env", "cliff", "--logdir", str(logdir), *TINY, *extra])
+    assert code == 0, err
+    run_dir = Path(out.strip().splitlines()[-1])
+    assert run_dir.parent == Path(logdir)
+    return run_dir, out, err
+
+
+def test_tiny_pixel_run_writes_a_complete_run_folder(run_cli, tmp_path):
+    run_dir, out, err = train(run_cli, tmp_path / "logs", "--obs", "pixels", "--steps", "120")
+    assert [p.name for p in (tmp_path / "logs").iterdir()] == [run_dir.name]  # exactly one
+    assert run_dir.name.startswith("cliff__dreamer__0__")
+    for name in (
+        "config.yaml",
+        "metrics.jsonl",
+        "episodes.jsonl",
+        "evals.jsonl",
+        "results.json",
+        "checkpoint.pt",
+    ):
+        assert (run_dir / name).is_file(), name
+    assert list((run_dir / "tensorboard").glob("events.out.tfevents.*"))
+    assert Replay.chunk_files(run_dir / "replay")
+    assert "parameters:" in err and "encoder" in err
+    results = json.loads((run_dir / "results.json").read_text())
+    assert (
+        results["env_steps"] == 120 and results["updates"] == 81
+    )  # 1 per step (32 / (4 * 8)) from step 40 on
+    assert results["completed"] and results["nonfinite_updates"] == 0
+    evals = read_jsonl(run_dir / "evals.jsonl")
+    assert [e["env_step"] for e in evals] == [60, 120] and len(evals[0]["returns"]) == 2
+    metrics = read_jsonl(run_dir / "metrics.jsonl")
+    assert metrics[-1]["env_step"] == 120 and "loss/image" in metrics[-1]
+    episodes = read_jsonl(run_dir / "episodes.jsonl")
+    assert episodes and {"return", "length", "success", "env_step"} <= set(episodes[0])
+    assert "final greedy return" in out
+
+
+def test_world_model_loss_falls(run_cli, tmp_path):
+    run_dir, _, _ = train(
+        run_cli,
+        tmp_path / "logs",
+        "--obs",
+        "vector",
+        "--steps",
+        "400",
+        "--set",
+        "train.eval_every=400",
+    )
+    losses = [m["loss/model"] for m in read_jsonl(run_dir / "metrics.jsonl") if "loss/model" in m]
+    assert len(losses) >= 10
+    assert np.mean(losses[-3:]) < 0.8 * np.mean(losses[:3]), losses
+
+
+def test_same_seed_same_updates(run_cli, tmp_path):
+    a, _, _ = train(run_cli, tmp_path / "a", "--obs", "pixels", "--steps", "70")
+    b, _, _ = train(run_cli, tmp_path / "b", "--obs", "pixels", "--steps", "70")
+    sa = load_checkpoint(a / "checkpoint.pt")["agent"]
+    sb = load_checkpoint(b / "checkpoint.pt")["agent"]
+    assert sa.keys() == sb.keys()
+    assert all(torch.equal(sa[k], sb[k]) for k in sa)
+    ma = [m.get("loss/model") for m in read_jsonl(a / "metrics.jsonl")]
+    mb = [m.get("loss/model") for m in read_jsonl(b / "metrics.jsonl")]
+    assert ma == mb
+    c, _, _ = train(run_cli, tmp_path / "c", "--obs", "pixels", "--steps", "70", "--seed", "1")
+    sc = load_checkpoint(c / "checkpoint.pt")["agent"]
+    assert not all(torch.equal(sa[k], sc[k]) for k in sa)
+
+
+def test_resume_continues_counters_replay_and_optimisers(run_cli, tmp_path):
+    run_dir, _, _ = train(run_cli, tmp_path / "logs", "--obs", "vector", "--steps", "100")
+    first = load_checkpoint(run_dir / "checkpoint.pt")
+    c0 = first["counters"]
+    assert c0["env_steps"] == 100 and c0["updates"] == 61
+    code, out, err = run_cli(["train", "--resume", str(run_dir), "--steps", "150", "--quiet"])
+    assert code == 0, err
+    assert out.strip().splitlines()[-1] == str(run_dir)
+    second = load_checkpoint(run_dir / "checkpoint.pt")
+    c1 = second["counters"]
+    assert c1["env_steps"] == 150 and c1["updates"] == 111
+    assert c1["episodes"] >= c0["episodes"] and c1["evals"] == c0["evals"] + 1
+    assert c1["replay_steps"] > c0["replay_steps"]
+    assert second["optimisers"]["model"]["state"][0]["step"] == 111  # Adam state carried over
+    steps = [e["env_step"] for e in read_jsonl(run_dir / "episodes.jsonl")]
+    assert steps == sorted(steps)
+
+
+def test_sigkill_mid_run_then_resume(tmp_path):
+    logdir = tmp_path / "logs"
+    cmd = [
+        sys.executable,
+        "-m",
+        "dreamer_lvs",
+        "train",
+        "--env",
+        "cliff",
+        "--obs",
+        "vector",
+        "--logdir",
+        str(logdir),
+        *TINY,
+        "--steps",
+        "100000",
+        "--set",
+        "train.checkpoint_every=10",
+        "--set",
+        "train.chunk=16",
+    ]
+    env = {**os.environ, "HOME": str(tmp_path / "home")}
+    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    try:
+        deadline = time.time() + 120
+        while time.time() < deadline:
+            runs = list(logdir.glob("cliff__*"))
+            if runs and (runs[0] / "checkpoint.pt").is_file():
+                ckpt = load_checkpoint(runs[0] / "checkpoint.pt")
+                if ckpt["counters"]["updates"] >= 30:
+                    break
+            time.sleep(0.2)
+        else:
+            pytest.fail("no checkpoint after 120 s")
+    finally:
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
+    run_dir = runs[0]
+    saved = load_checkpoint(run_dir / "checkpoint.pt")["counters"]  # the last one on disk
+    on_disk = Replay(10**6, 8, 0, run_dir / "replay")
+    persisted = on_disk.load()  # everything complete on disk (loading does not modify files
+    assert persisted >= saved["replay_steps"]  # when no limit is given)
+    target = saved["env_steps"] + 30
+    result = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "dreamer_lvs",
+            "train",
+            "--resume",
+            str(run_dir),
+            "--steps",
+            str(target),
+            "--quiet",
+        ],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert result.returncode == 0, result.stderr
+    after = load_checkpoint(run_dir / "checkpoint.pt")["counters"]
+    assert after["env_steps"] == target
+    assert after["updates"] > saved["updates"]
+    # The resumed replay holds exactly the checkpoint's steps plus the new ones: chunks
+    # written after the checkpoint are set aside (renamed), nothing is lost or duplicated.
+    reloaded = Replay(10**6, 8, 0, run_dir / "replay")
+    assert reloaded.load() == after["replay_steps"]
+    assert after["replay_steps"] >= saved["replay_steps"] + 30
+    aside = list((run_dir / "replay").glob("*.after-checkpoint"))
+    assert sum(len(np.load(p, allow_pickle=False)["reward"]) for p in aside) == (
+        persisted - saved["replay_steps"]
+    ) or (persisted == saved["replay_steps"] and not aside)
+
+
+def test_eval_json_and_text(run_cli, tmp_path):
+    run_dir, _, _ = train(run_cli, tmp_path / "logs", "--obs", "vector", "--steps", "60")
+    code, out, err = run_cli(["eval", str(run_dir), "--episodes", "3", "--json"])
+    assert code == 0, err
+    data = json.loads(out)
+    assert set(data) == {"mean_return", "std_return", "success_rate", "episodes"}
+    assert data["episodes"] == 3 and 0.0 <= data["success_rate"] <= 1.0
+    code, out, _ = run_cli(["eval", str(run_dir), "--episodes", "2"])
+    assert code == 0 and "success rate" in out
+
+
+def one_line_error(code, err):
+    assert code == 2
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in err, err
+    return lines[0]
+
+
+def test_bad_input_is_one_line_and_exit_2(run_cli, tmp_path):
+    run_dir, _, _ = train(run_cli, tmp_path / "logs", "--obs", "vector", "--steps", "60")
+    ckpt = run_dir / "checkpoint.pt"
+    good = ckpt.read_bytes()
+    cases = [
+        (["train", "--env", "nope"], "unknown world"),
+        (["train", "--method", "ppo"], "unknown method"),
+        (["train", "--size", "huge"], "unknown size"),
+        (["train", "--set", "model.deterr=3"], "model.deter"),
+        (["train", "--set", "novalue"], "malformed override"),
+        (["train", "--steps", "0"], "positive"),
+        (["eval", str(tmp_path / "missing")], "not a run folder"),
+        (["train", "--resume", str(tmp_path / "missing")], "not a run folder"),
+        (["train", "--resume", str(run_dir), "--env", "gathering"], "--resume"),
+        (["train", "--resume", str(run_dir), "--set", "model.deter=64"], "model.deter"),
+    ]
+    for argv, needle in cases:
+        line = one_line_error(*run_cli(argv)[::2])
+        assert needle in line, (argv, line)
+    ckpt.write_bytes(good[: len(good) // 2])  # truncated
+    assert "corrupted" in one_line_error(*run_cli(["eval", str(run_dir)])[::2])
+    torch.save({"weights": torch.zeros(3)}, ckpt)  # foreign
+    assert "not a dreamer-lvs checkpoint" in one_line_error(*run_cli(["eval", str(run_dir)])[::2])
+    ckpt.write_bytes(b"garbage")
+    line = one_line_error(*run_cli(["train", "--resume", str(run_dir), "--quiet"])[::2])
+    assert "corrupted" in line
+    ckpt.write_bytes(good)  # nothing above modified the run's other files
+    assert (run_dir / "config.yaml").is_file()
+    code, _, err = run_cli(["eval", str(run_dir), "--episodes", "1"])
+    assert code == 0, err

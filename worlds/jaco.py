@@ -1,0 +1,499 @@
+"""Jaco grasping of the paper (Section VI-A 4, Fig. 7(d)): grasp the red cube, avoid the wall.
+
+A MuJoCo scene: the Kinova Jaco arm with its three-finger hand, loaded from the MJCF and
+meshes that ``dm-control`` ships (``dm_control/third_party/kinova/jaco_arm.xml`` and
+``jaco_hand.xml``, read from the installed package; the hand is attached to the arm's
+wrist site with :mod:`dm_control.mjcf`), on a table with a gray wall and a red cube.
+
+Control is kinematic. The hand's grip site moves on a grid of 0.1 m cells in a horizontal
+plane (0.07 m above the table), always pointing down; each cell's joint angles are
+solved once, by damped least-squares inverse kinematics (``mj_jacSite`` and
+``mj_kinematics``), warm-started from a neighbouring cell in a fixed breadth-first order,
+so a cell always shows the same posture. Nothing is integrated: MuJoCo places the bodies
+and renders. Every picture is a function of the discrete state, so frames are rendered
+once per state and then served from a cache.
+
+The workspace, a top view with the robot's base below the map at ``(0, 0)``, facing up
+(``+x``, forward); the robot's left is ``+y``, to the left in the map::
+
+    .......   x = 0.6 m                 S  start cell, (0.3, 0.3)
+    .......   x = 0.5 m                 C  the cube, (0.3, -0.3)
+    ~~~~~~~   x = 0.4 m  straight line  #  the wall (from the base out to x = 0.34 m)
+    S.###.C   x = 0.3 m                 ~  random moves with probability 0.4
+    y = 0.3 ... -0.3 m, 0.1 m apart
+
+The short path (8 steps) runs along the straight line, past the wall's end, where a random
+move can throw the hand into the wall; the safe path (10 steps) keeps one row further out:
+the cliff of Cliff-Walking turned into a wall. The exact success probabilities within the
+horizon of 100 steps (from the same map as a grid world): 0.634 along the straight line,
+0.9966 for :meth:`JacoGrasp.scripted_action`, 0.9971 for the optimal policy.
+
+The wall is a box from the base out to ``x = 0.34`` m, ``|y| <= 0.1`` m, 0.12 m high. With
+the hand over any free cell the arm and hand are clear of it (no MuJoCo contact); a
+collision pose (the hand halfway into a wall cell) is in contact with it.
+
+Rendering is headless: ``MUJOCO_GL`` is set to ``egl`` unless the user set it. MuJoCo
+reads it when it is first imported, so import this module (or set the variable) before
+anything else imports ``mujoco``.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+os.environ.setdefault("MUJOCO_GL", "egl")  # headless rendering, unless the user chose
+
+import mujoco  # noqa: E402  (after MUJOCO_GL)
+
+ACTIONS = ("forward", "back", "left", "right")
+FORWARD, BACK, LEFT, RIGHT = 0, 1, 2, 3
+# (d_row, d_col) per action on the map above: row 0 is the far row (x = 0.6 m), column 0
+# the robot's left (y = 0.3 m).
+MOVES = ((-1, 0), (1, 0), (0, -1), (0, 1))
+LAYOUT = (".......", ".......", "~~~~~~~", "S.###.C")
+CELL = 0.1  # m between neighbouring cells
+X_NEAR, Y_LEFT = 0.3, 0.3  # x of the last map row, y of the first map column
+GRIP_Z = 0.07  # height of the grip site above the table while moving
+LIFT = 0.12  # how far the hand lifts the grasped cube
+CUBE_HALF = 0.03
+WALL_LO, WALL_HI = (0.10, -0.10, 0.0), (0.34, 0.10, 0.12)  # box corners, m
+FINGERS_OPEN, FINGERS_CLOSED = 0.25, 1.05  # finger joint angles, rad
+# The fixed camera: in front of the table, above it, facing the robot; the robot's left
+# (+y) is on the right of the picture.
+CAMERA_POS, CAMERA_XYAXES, CAMERA_FOVY = (0.85, 0.0, 1.45), (0, 1, 0, -0.933, 0, 0.359), 42.0
+REVISIT_PRECISION = 0.1  # m, the paper's precision for the Jaco revisit key
+# The grip site's orientation: its z axis (the hand's approach direction) points down.
+GRIP_MAT = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
+# A posture of the arm with the elbow up, the seed of the inverse kinematics.
+ELBOW_UP = np.array([3.0, 4.05, 1.37, 6.15, 0.54, 4.43])
+
+Cell = tuple[int, int]  # (row, col) on the map
+
+
+def cell_xy(row: float, col: float) -> tuple[float, float]:
+    """World ``(x, y)`` in metres of the centre of map cell ``(row, col)`` (fractions allowed)."""
+    return X_NEAR + CELL * (len(LAYOUT) - 1 - row), Y_LEFT - CELL * col
+
+
+def revisit_key(x: float, y: float) -> tuple[int, int]:
+    """The paper's revisit key of an end-effector position: ``(x, y)`` at 0.1 m."""
+    return round(x / REVISIT_PRECISION), round(y / REVISIT_PRECISION)
+
+
+def _kinova_dir() -> Path:
+    import dm_control
+
+    return Path(dm_control.__file__).resolve().parent / "third_party" / "kinova"
+
+
+def scene_model(image_size: int) -> mujoco.MjModel:
+    """The compiled scene: table, wall, cube (a mocap body), arm with hand, fixed camera.
+
+    The offscreen buffer is sized to the image; shadows and multisampling are off.
+    """
+    from dm_control import mjcf
+
+    kinova = _kinova_dir()
+    arm = mjcf.from_path(str(kinova / "jaco_arm.xml"))
+    hand = mjcf.from_path(str(kinova / "jaco_hand.xml"))
+    arm.find("site", "wristsite").attach(hand)
+    root = mjcf.RootElement(model="jaco_grasp")
+    visual = root.visual
+    getattr(visual, "global").offwidth = image_size
+    getattr(visual, "global").offheight = image_size
+    visual.quality.shadowsize = 0
+    visual.quality.offsamples = 0
+    visual.quality.numslices = 12  # the joint rings: enough for small pictures
+    visual.headlight.ambient = (0.45, 0.45, 0.45)
+    visual.headlight.diffuse = (0.45, 0.45, 0.45)
+    visual.headlight.specular = (0.0, 0.0, 0.0)
+    root.asset.add("material", name="table", rgba=(0.55, 0.47, 0.38, 1))
+    root.asset.add("material", name="wall", rgba=(0.5, 0.5, 0.52, 1))
+    root.asset.add("material", name="cube", rgba=(0.85, 0.08, 0.08, 1))
+    world = root.worldbody
+    world.add(
+        "light",
+        pos=(0.4, 0, 2),
+        dir=(0, 0, -1),
+        directional=True,
+        castshadow=False,
+        diffuse=(0.4, 0.4, 0.4),
+        specular=(0, 0, 0),
+    )
+    world.add(
+        "geom",
+        name="table",
+        type="box",
+        pos=(0.2, 0, -0.01),
+        size=(0.9, 0.9, 0.01),
+        material="table",
+        contype=0,
+        conaffinity=0,
+    )
+    lo, hi = np.array(WALL_LO), np.array(WALL_HI)
+    world.add(
+        "geom",
+        name="wall",
+        type="box",
+        pos=(lo + hi) / 2,
+        size=(hi - lo) / 2,
+        material="wall",
+        contype=1,
+        conaffinity=1,
+    )
+    cube = world.add("body", name="cube", mocap=True, pos=(0, 0, CUBE_HALF))
+    cube.add(
+        "geom",
+        name="cube",
+        type="box",
+        size=(CUBE_HALF,) * 3,
+        material="cube",
+        contype=0,
+        conaffinity=0,
+    )
+    world.add("camera", name="fixed", pos=CAMERA_POS, xyaxes=CAMERA_XYAXES, fovy=CAMERA_FOVY)
+    root.attach(arm)
+    return mujoco.MjModel.from_xml_string(root.to_xml_string(), root.get_assets())
+
+
+@dataclass(frozen=True)
+class Pose:
+    """Everything a picture and an observation depend on.
+
+    Attributes:
+        qpos: ``(9,)`` joint angles: six arm joints, then the three fingers.
+        cube: ``(3,)`` position of the cube's centre.
+        grip: ``(3,)`` position of the hand's grip site (the end effector).
+    """
+
+    qpos: np.ndarray
+    cube: np.ndarray
+    grip: np.ndarray
+
+
+class JacoScene:
+    """The simulator side: model, inverse kinematics, contacts with the wall, renderer."""
+
+    def __init__(self, image_size: int):
+        self.image_size = image_size
+        self.model = scene_model(image_size)
+        self.data = mujoco.MjData(self.model)
+        self.grip_site = self.model.site("jaco_arm/jaco_hand/gripsite").id
+        self.cube_mocap = self.model.body("cube").mocapid[0]
+        self.wall_geom = self.model.geom("wall").id
+        self.camera = self.model.camera("fixed").id
+        self._jacp = np.zeros((3, self.model.nv))
+        self._jacr = np.zeros((3, self.model.nv))
+        self._renderer: mujoco.Renderer | None = None
+
+    def solve_ik(
+        self, target: np.ndarray, q_init: np.ndarray, iters: int = 300, tol: float = 1e-7
+    ) -> tuple[np.ndarray, float]:
+        """Arm joint angles that put the grip site at ``target``, pointing down.
+
+        Damped least squares on the site's 6-D Jacobian, steps capped at 0.2 rad, joint
+        limits clipped. Returns the angles and the remaining position error in metres.
+        """
+        m, d = self.model, self.data
+        limited = m.jnt_limited[:6].astype(bool)
+        lo, hi = m.jnt_range[:6, 0], m.jnt_range[:6, 1]
+        q = np.array(q_init, dtype=np.float64)
+        d.qpos[6:] = FINGERS_OPEN
+        for _ in range(iters):
+            d.qpos[:6] = q
+            mujoco.mj_kinematics(m, d)
+            mat = d.site_xmat[self.grip_site].reshape(3, 3)
+            err = np.concatenate(
+                [target - d.site_xpos[self.grip_site], 0.5 * np.cross(mat, GRIP_MAT, axis=0).sum(1)]
+            )
+            if err @ err < tol**2:
+                break
+            mujoco.mj_comPos(m, d)
+            mujoco.mj_jacSite(m, d, self._jacp, self._jacr, self.grip_site)
+            jac = np.vstack([self._jacp[:, :6], self._jacr[:, :6]])
+            dq = jac.T @ np.linalg.solve(jac @ jac.T + 0.05**2 * np.eye(6), err)
+            q = q + dq * min(1.0, 0.2 / max(np.abs(dq).max(), 1e-12))
+            q[limited] = np.clip(q[limited], lo[limited], hi[limited])
+        d.qpos[:6] = q
+        mujoco.mj_kinematics(m, d)
+        return q, float(np.linalg.norm(target - d.site_xpos[self.grip_site]))
+
+    def set(self, q: np.ndarray, fingers: float, cube: np.ndarray) -> np.ndarray:
+        """Place the arm, fingers and cube (kinematics only); return the grip position."""
+        d = self.data
+        d.qpos[:6] = q
+        d.qpos[6:] = fingers
+        d.mocap_pos[self.cube_mocap] = cube
+        mujoco.mj_kinematics(self.model, d)
+        return d.site_xpos[self.grip_site].copy()
+
+    def wall_contacts(self, pose: Pose) -> int:
+        """Number of MuJoCo contacts between the arm or hand and the wall in a pose."""
+        m, d = self.model, self.data
+        d.qpos[:] = pose.qpos
+        d.mocap_pos[self.cube_mocap] = pose.cube
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_collision(m, d)
+        geoms = d.contact.geom[: d.ncon]
+        return int(np.any(geoms == self.wall_geom, axis=1).sum())
+
+    def render(self, pose: Pose) -> np.ndarray:
+        """``(image_size, image_size, 3)`` uint8 picture of a pose from the fixed camera."""
+        if self._renderer is None:
+            self._renderer = mujoco.Renderer(self.model, self.image_size, self.image_size)
+        self.data.qpos[:] = pose.qpos
+        self.data.mocap_pos[self.cube_mocap] = pose.cube
+        mujoco.mj_kinematics(self.model, self.data)
+        mujoco.mj_camlight(self.model, self.data)
+        self._renderer.update_scene(self.data, camera=self.camera)
+        return self._renderer.render().copy()
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+
+class JacoGrasp(gym.Env):
+    """Jaco grasping of the paper (Fig. 7(d)): grasp the red cube without touching the wall.
+
+    ## Description
+    A Kinova Jaco arm (dm-control's model and meshes) reaches over a table from its base
+    at the origin. Its hand starts above the cell ``(0.3, 0.3)`` m; the red cube lies at
+    ``(0.3, -0.3)`` m, on the other side of a gray wall that runs from the base out to
+    ``x = 0.34`` m (``|y| <= 0.1`` m, 0.12 m high). The hand moves on a 4 x 7 grid of
+    0.1 m cells, ``x`` in 0.3..0.6 m and ``y`` in -0.3..0.3 m, 0.07 m above the table,
+    pointing down (see the map in :mod:`worlds.jaco`). The short path (8 steps) runs along
+    the straight line ``x = 0.4`` m, past the wall's end, where random moves can throw the
+    hand into the wall; the safe path (10 steps) keeps to ``x >= 0.5`` m. The cube and the
+    wall are fixed: the only randomness is the random moves.
+
+    ## Action space
+    ``Discrete(4)``: 0 forward (``+x``, away from the base), 1 back (``-x``), 2 left
+    (``+y``, the robot's left), 3 right (``-y``): the hand's target moves one cell (0.1 m).
+    A move off the grid leaves the arm in place. Control is kinematic: the joint angles of
+    every cell are solved by damped least-squares inverse kinematics (see the module).
+
+    ## Observation space
+    ``obs="pixels"`` (default): ``Box(0, 255, (image_size, image_size, 3), uint8)``, an RGB
+    picture from a fixed camera in front of the table, facing the robot (``image_size`` 64
+    by default). ``obs="vector"``: ``Box(-1, 1, (6,), float32)``, privileged state: the
+    grip site's ``(x, y, z)`` and the cube's centre relative to it, in metres.
+
+    ## Reward
+    1 on the grasp, 0 otherwise (no step penalty). The grasp is a proximity grasp: the grip
+    site reaches the cube's cell (within 0.05 m of the cube's centre in ``x`` and ``y``);
+    the fingers then close and the hand lifts the cube 0.12 m, which the last picture
+    shows.
+
+    ## Episode end
+    ``terminated`` on the grasp (reward 1) or on a collision with the wall (reward 0): a
+    move, chosen or random, into a wall cell (``(0.3, y)`` for ``|y| <= 0.1`` m) stops the
+    hand at the wall's face, in contact with it, and ends the episode. ``truncated`` at the
+    horizon (100 steps, the registered ``max_episode_steps``).
+
+    ## Randomness
+    The arm is "in a straight line" when the grip site lies on the straight line
+    ``x = 0.4`` m (the map's ``~`` row, the shortest route from the start to the cube,
+    with the wall's end on one side): from there the chosen action is replaced by a
+    uniformly random one (possibly the same) with probability ``slip_prob`` (0.4).
+    Everywhere else the moves are exact. Random draws come only from ``self.np_random``.
+
+    ## Info
+    ``position`` the grip site's ``(x, y, z)`` in metres (floats); ``revisit_key``
+    ``(round(x / 0.1), round(y / 0.1))``, the paper's precision of 0.1 m; ``slipped``
+    whether this step's action was replaced by a random one; ``collided`` whether the hand
+    hit the wall; ``grasped`` whether the cube is in the hand.
+
+    ## Arguments
+    ``obs`` ``"pixels"`` or ``"vector"``, ``image_size`` (default 64, at least 8),
+    ``slip_prob`` (default 0.4), ``render_mode`` (``"rgb_array"`` or ``None``).
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
+    max_return = 1.0
+
+    def __init__(
+        self,
+        obs: str = "pixels",
+        image_size: int = 64,
+        slip_prob: float = 0.4,
+        render_mode: str | None = "rgb_array",
+    ):
+        if obs not in ("pixels", "vector"):
+            raise ValueError(f"obs must be 'pixels' or 'vector', got '{obs}'")
+        if not isinstance(image_size, int) or image_size < 8:
+            raise ValueError(f"image_size must be an integer >= 8, got {image_size!r}")
+        if not 0.0 <= slip_prob <= 1.0:
+            raise ValueError(f"slip_prob must lie in [0, 1], got {slip_prob}")
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode must be 'rgb_array' or None, got '{render_mode}'")
+        self.obs_mode = obs
+        self.image_size = image_size
+        self.slip_prob = float(slip_prob)
+        self.render_mode = render_mode
+        self.rows, self.cols = len(LAYOUT), len(LAYOUT[0])
+        self.start = self._find("S")
+        self.goal = self._find("C")
+        self.cube_rest = np.array([*cell_xy(*self.goal), CUBE_HALF])
+        self.action_space = spaces.Discrete(4)
+        if obs == "pixels":
+            self.observation_space = spaces.Box(0, 255, (image_size, image_size, 3), np.uint8)
+        else:
+            self.observation_space = spaces.Box(-1.0, 1.0, (6,), np.float32)
+        self.scene = JacoScene(image_size)
+        self._cell_q = self._solve_cells()
+        self._poses: dict[tuple, Pose] = {}
+        self._frames: dict[tuple, np.ndarray] = {}
+        self.state: tuple = ("at", *self.start)
+
+    # -- task ---------------------------------------------------------------------------
+    def _find(self, char: str) -> Cell:
+        ((row, col),) = [
+            (r, c) for r, line in enumerate(LAYOUT) for c, ch in enumerate(line) if ch == char
+        ]
+        return row, col
+
+    def char(self, cell: Cell) -> str:
+        """The map character of a cell; ``"|"`` off the grid."""
+        row, col = cell
+        if 0 <= row < self.rows and 0 <= col < self.cols:
+            return LAYOUT[row][col]
+        return "|"
+
+    @property
+    def cell(self) -> Cell:
+        """The map cell ``(row, col)`` of the hand (for a collision: the cell it came from)."""
+        return self.state[1], self.state[2]
+
+    @property
+    def done(self) -> bool:
+        """True once the episode has ended (grasp or collision)."""
+        return self.state[0] != "at"
+
+    def in_straight_line(self, cell: Cell) -> bool:
+        """True where moves are random with probability ``slip_prob`` (the ``~`` row)."""
+        return self.char(cell) == "~"
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        self.state = ("at", *self.start)
+        return self._observe(), self._info(slipped=False)
+
+    def step(self, action):
+        if self.done:
+            raise RuntimeError("step() called after the episode ended; call reset()")
+        action = int(action)
+        if not 0 <= action < 4:
+            raise ValueError(f"action must be in [0, 4), got {action}")
+        effective, slipped = action, False
+        if self.in_straight_line(self.cell) and self.np_random.random() < self.slip_prob:
+            effective, slipped = int(self.np_random.integers(4)), True
+        d_row, d_col = MOVES[effective]
+        target = (self.cell[0] + d_row, self.cell[1] + d_col)
+        reward, char = 0.0, self.char(target)
+        if char == "#":
+            self.state = ("hit", *self.cell, effective)
+        elif char == "C":
+            self.state, reward = ("grasp", *target), 1.0
+        elif char != "|":
+            self.state = ("at", *target)
+        return self._observe(), reward, self.done, False, self._info(slipped)
+
+    def scripted_action(self) -> int:
+        """A privileged policy that takes the safe path: out to ``x = 0.5`` m, across
+        to the cube's column, then back onto the cube (10 steps without random moves).
+        It grasps the cube within 100 steps with probability 0.9966."""
+        row, col = self.cell
+        if col == self.goal[1]:
+            return BACK
+        if row > 1:  # x < 0.5 m: leave the straight line outwards
+            return FORWARD
+        return RIGHT if col < self.goal[1] else LEFT
+
+    def _info(self, slipped: bool) -> dict:
+        x, y, z = (float(v) for v in self.pose(self.state).grip)
+        return {
+            "position": (x, y, z),
+            "revisit_key": revisit_key(x, y),
+            "slipped": slipped,
+            "collided": self.state[0] == "hit",
+            "grasped": self.state[0] == "grasp",
+        }
+
+    def _observe(self) -> np.ndarray:
+        if self.obs_mode == "vector":
+            pose = self.pose(self.state)
+            return np.concatenate([pose.grip, pose.cube - pose.grip]).astype(np.float32)
+        return self.frame(self.state)
+
+    def render(self):
+        if self.render_mode == "rgb_array":
+            return self.frame(self.state)
+        return None
+
+    def close(self):
+        self.scene.close()
+        self._frames.clear()
+
+    # -- poses and pictures -------------------------------------------------------------
+    def _solve_cells(self) -> dict[Cell, np.ndarray]:
+        """Joint angles of every free cell, breadth-first from the start cell."""
+        start_xyz = np.array([*cell_xy(*self.start), GRIP_Z])
+        q, err = self.scene.solve_ik(start_xyz, ELBOW_UP)
+        solved, frontier = {self.start: q}, [self.start]
+        while frontier:
+            cell = frontier.pop(0)
+            for d_row, d_col in MOVES:
+                nxt = (cell[0] + d_row, cell[1] + d_col)
+                if nxt in solved or self.char(nxt) in "#|":
+                    continue
+                solved[nxt], e = self.scene.solve_ik(
+                    np.array([*cell_xy(*nxt), GRIP_Z]), solved[cell]
+                )
+                err = max(err, e)
+                frontier.append(nxt)
+        if err > 1e-4:
+            raise RuntimeError(f"inverse kinematics missed a cell by {err:.4f} m")
+        return solved
+
+    def pose(self, state: tuple) -> Pose:
+        """The pose of a state: ``("at", row, col)``, ``("hit", row, col, action)`` (the
+        hand stopped halfway into the wall cell, at its face) or ``("grasp", row, col)``."""
+        pose = self._poses.get(state)
+        if pose is None:
+            pose = self._make_pose(state)
+            self._poses[state] = pose
+        return pose
+
+    def _make_pose(self, state: tuple) -> Pose:
+        kind, row, col = state[:3]
+        q = self._cell_q[(row, col)]
+        fingers, cube = FINGERS_OPEN, self.cube_rest
+        if kind == "hit":
+            d_row, d_col = MOVES[state[3]]
+            x, y = cell_xy(row + 0.5 * d_row, col + 0.5 * d_col)
+            q, _ = self.scene.solve_ik(np.array([x, y, GRIP_Z]), q)
+        elif kind == "grasp":
+            x, y = cell_xy(row, col)
+            q, _ = self.scene.solve_ik(np.array([x, y, GRIP_Z + LIFT]), q)
+            fingers = FINGERS_CLOSED
+            cube = self.cube_rest + np.array([0.0, 0.0, LIFT])
+        grip = self.scene.set(q, fingers, cube)
+        return Pose(np.concatenate([q, [fingers] * 3]), cube.copy(), grip)
+
+    def frame(self, state: tuple | None = None) -> np.ndarray:
+        """The picture of a state (default: the current one), a fresh copy of a cached
+        render, so a caller may keep or modify it."""
+        state = self.state if state is None else state
+        frame = self._frames.get(state)
+        if frame is None:
+            frame = self.scene.render(self.pose(state))
+            self._frames[state] = frame
+        return frame.copy()
