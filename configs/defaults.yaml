@@ -45,6 +45,7 @@ behavior:
   slowreg: 1.0            # Weight of the slow-critic regulariser.
   slow_fraction: 0.02     # EMA fraction of the slow critic per update.
   retnorm_decay: 0.99     # EMA decay of the return percentiles.
+  cont_mode: false        # Imagine with the mode of the continue head (DreamerV3) instead of its probability.
   actor_lr: 3.0e-5        # Actor Adam learning rate.
   critic_lr: 3.0e-5       # Critic Adam learning rate.
   eps: 1.0e-5             # Actor and critic Adam epsilon.

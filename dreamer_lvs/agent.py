@@ -60,6 +60,13 @@ class Agent(nn.Module):
         self.behavior = make_behavior(cfg.train.method, feat, self.actions, self.discrete, cfg)
         init_weights(self)
         self.to(device)
+        if cfg.train.compile:
+            # In place (state-dict keys unchanged). Measured on the 2-core CPU: the CNN
+            # encoder + decoder of the xs size gain ~9% in bf16 and lose ~10% in fp32,
+            # after 30-40 s of compilation; off by default.
+            for module in (getattr(self.wm, "cnn", None), getattr(self.wm, "image_decoder", None)):
+                if module is not None:
+                    module.compile()
         m, b = cfg.model, cfg.behavior
         fused = {"fused": True} if device.type in ("cpu", "cuda") else {}
         self.opts = {

@@ -56,7 +56,7 @@ class ImagBehavior(nn.Module):
             states, action = wm.rssm.imagine(policy, start, self.cfg.horizon)
             feat = wm.rssm.feature(states)  # (H+1, N, F)
             reward = wm.reward(feat[1:])  # (H, N)
-            cont = wm.cont(feat[1:])  # (H, N)
+            cont = wm.cont(feat[1:], mode=self.cfg.cont_mode)  # (H, N)
         disc = self.cfg.discount * cont
         weight = torch.cumprod(torch.cat([start_cont[None], disc[:-1]], 0), 0)  # (H, N)
         return feat, action, reward, cont, weight.detach()
@@ -86,9 +86,10 @@ class ImagBehavior(nn.Module):
         actor = -(weight * (objective + self.cfg.entropy * entropy)).mean()
         critic_loss = self.critic.loss(feat[:-1].detach(), ret.detach(), self.cfg.slowreg)
         critic = (weight * critic_loss).mean()
+        reached = weight.sum().clamp(min=1e-6)  # imagined steps before a predicted end
         metrics = {
-            "imag_return": ret.mean().detach(),
-            "imag_reward": reward.mean().detach(),
+            "imag_return": ((weight * ret).sum() / reached).detach(),
+            "imag_reward": ((weight * reward).sum() / reached).detach(),
             "value": value.mean().detach(),
             "actor_entropy": entropy.mean().detach(),
             "return_scale": scale.detach(),

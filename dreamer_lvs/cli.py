@@ -292,14 +292,17 @@ def print_table(table: list[dict], cfg: Config) -> None:
 
 # -- train / eval ------------------------------------------------------------------------
 def train_presets(world: str, size: str, method: str) -> list[Path]:
-    """Defaults, then size, world and method presets (those that exist)."""
+    """Defaults, then world, size and method presets (those that exist).
+
+    The size preset comes after the world preset so that ``tiny`` stays tiny (its step
+    counts win over a world's)."""
     presets = default_presets(world)  # defaults.yaml, world/{world}.yaml
     size_preset = preset_path("size", size)
     if size_preset is None:
         known = sorted(p.stem for p in (CONFIG_DIR / "size").glob("*.yaml"))
         raise UsageError(f"unknown size '{size}' (known: {', '.join(known)})")
     method_preset = preset_path("method", method)
-    return [presets[0], size_preset, *presets[1:], *([method_preset] if method_preset else [])]
+    return [*presets, size_preset, *([method_preset] if method_preset else [])]
 
 
 def _train_overrides(args: argparse.Namespace) -> list[str]:
@@ -345,7 +348,9 @@ def cmd_train(args: argparse.Namespace) -> int:
         for override in args.set:
             if override.partition("=")[0].strip() in ("env.name", "train.method"):
                 raise UsageError(f"use --env / --method instead of --set {override}")
+        obs_default = [] if args.obs else ["env.obs=pixels"]  # pixels first; --set wins
         overrides = [
+            *obs_default,
             *args.set,
             *_train_overrides(args),
             f"env.name={world}",
@@ -587,14 +592,19 @@ def build_parser() -> Parser:
         "train",
         help="train Dreamer on a world (pixels or vectors)",
         description="Train a Dreamer agent; creates one run folder inside --logdir and "
-        "prints its path as the last line. Presets merge in order: defaults, size, world, "
+        "prints its path as the last line. Presets merge in order: defaults, world, size, "
         "method, --config files, then --set overrides.",
         epilog=config_keys_help(),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     tr.add_argument("--env", default=None, help="world short name or id (default cliff)")
     tr.add_argument("--method", default=None, help=f"one of {', '.join(METHODS)} (dreamer)")
-    tr.add_argument("--obs", choices=("pixels", "vector"), default=None, help="observations")
+    tr.add_argument(
+        "--obs",
+        choices=("pixels", "vector"),
+        default=None,
+        help="observations (default pixels; this flag wins over env.obs in config files)",
+    )
     tr.add_argument("--size", default=None, help="size preset: tiny, small, xs, medium, large")
     tr.add_argument("--seed", type=non_negative_int, default=None, help="random seed (0)")
     tr.add_argument("--steps", type=positive_int, default=None, help="environment steps")

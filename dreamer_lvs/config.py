@@ -145,6 +145,10 @@ class BehaviorConfig:
     slowreg: float = _opt(1.0, "Weight of the slow-critic regulariser.")
     slow_fraction: float = _opt(0.02, "EMA fraction of the slow critic per update.")
     retnorm_decay: float = _opt(0.99, "EMA decay of the return percentiles.")
+    cont_mode: bool = _opt(
+        False,
+        "Imagine with the mode of the continue head (DreamerV3) instead of its probability.",
+    )
     actor_lr: float = _opt(3e-5, "Actor Adam learning rate.")
     critic_lr: float = _opt(3e-5, "Critic Adam learning rate.")
     eps: float = _opt(1e-5, "Actor and critic Adam epsilon.")

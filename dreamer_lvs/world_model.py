@@ -152,9 +152,11 @@ class WorldModel(nn.Module):
         """Mean predicted reward ``(...)`` of features ``(..., F)``."""
         return self.twohot.mean(self.reward_head(feat))
 
-    def cont(self, feat: torch.Tensor) -> torch.Tensor:
-        """Mode of the continue flag (1 = episode goes on) ``(...)`` of ``(..., F)``."""
-        return (self.cont_head(feat).squeeze(-1) > 0).float()
+    def cont(self, feat: torch.Tensor, mode: bool = False) -> torch.Tensor:
+        """Continue probability (1 = the episode goes on) ``(...)`` of features ``(..., F)``;
+        with ``mode``, its mode (0 or 1), as DreamerV3 uses it."""
+        logits = self.cont_head(feat).squeeze(-1).float()
+        return (logits > 0).float() if mode else torch.sigmoid(logits)
 
     # ----------------------------------------------------------------- loss
 

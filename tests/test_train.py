@@ -127,27 +127,15 @@ def test_resume_continues_counters_replay_and_optimisers(run_cli, tmp_path):
     assert steps == sorted(steps)
 
 
+def long_run(logdir: Path) -> list[str]:
+    """A training command line that runs until it is stopped."""
+    cli = [sys.executable, "-m", "dreamer_lvs", "train", "--env", "cliff", "--obs", "vector"]
+    return [*cli, "--logdir", str(logdir), *TINY, "--steps", "100000"]
+
+
 def test_sigkill_mid_run_then_resume(tmp_path):
     logdir = tmp_path / "logs"
-    cmd = [
-        sys.executable,
-        "-m",
-        "dreamer_lvs",
-        "train",
-        "--env",
-        "cliff",
-        "--obs",
-        "vector",
-        "--logdir",
-        str(logdir),
-        *TINY,
-        "--steps",
-        "100000",
-        "--set",
-        "train.checkpoint_every=10",
-        "--set",
-        "train.chunk=16",
-    ]
+    cmd = [*long_run(logdir), "--set", "train.checkpoint_every=10", "--set", "train.chunk=16"]
     env = {**os.environ, "HOME": str(tmp_path / "home")}
     proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     try:
@@ -250,3 +238,48 @@ def test_bad_input_is_one_line_and_exit_2(run_cli, tmp_path):
     assert (run_dir / "config.yaml").is_file()
     code, _, err = run_cli(["eval", str(run_dir), "--episodes", "1"])
     assert code == 0, err
+
+
+def test_non_finite_loss_skips_the_update_and_is_counted():
+    import worlds
+    from dreamer_lvs.cli import train_presets
+    from dreamer_lvs.config import load_config
+    from dreamer_lvs.trainer import build_agent
+
+    cfg = load_config(train_presets("cliff", "tiny", "dreamer"), ["env.name=cliff"])
+    torch.manual_seed(0)
+    env = worlds.make("cliff")
+    agent = build_agent(cfg, env, torch.device("cpu"))
+    B, T = 2, 4
+    batch = {
+        "vector": torch.rand(B, T, 2),
+        "action": torch.zeros(B, T, 4),
+        "reward": torch.full((B, T), float("nan")),
+        "is_first": torch.zeros(B, T, dtype=torch.bool),
+        "is_terminal": torch.zeros(B, T, dtype=torch.bool),
+    }
+    before = {k: v.clone() for k, v in agent.wm.state_dict().items()}
+    metrics = agent.train_step(batch)
+    assert metrics["update_ok"] == 0.0 and agent.nonfinite >= 1
+    after = agent.wm.state_dict()
+    assert all(torch.equal(before[k], after[k]) for k in before)  # world model untouched
+    batch["reward"] = torch.zeros(B, T)
+    assert agent.train_step(batch)["update_ok"] == 1.0
+
+
+def test_sigint_saves_and_exits_cleanly(tmp_path):
+    logdir = tmp_path / "logs"
+    cmd = long_run(logdir)
+    env = {**os.environ, "HOME": str(tmp_path / "home")}
+    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 120
+    while time.time() < deadline and not list(logdir.glob("*/metrics.jsonl")):
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 0, err
+    run_dir = Path(out.strip().splitlines()[-1])
+    counters = load_checkpoint(run_dir / "checkpoint.pt")["counters"]
+    assert 0 < counters["env_steps"] < 100000
+    results = json.loads((run_dir / "results.json").read_text())
+    assert results["env_steps"] == counters["env_steps"] and not results["completed"]

@@ -4,3 +4,4 @@
 model: {deter: 256, hidden: 256, stoch: 32, classes: 32, units: 256, mlp_layers: 1, cnn_depth: 24,
         bins: 255}
 train: {size: xs, batch: 16, length: 64}
+env: {image_size: 64}   # the speed comparison is at 64 x 64 pixels

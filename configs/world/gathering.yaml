@@ -1,6 +1,11 @@
-# Gathering world preset; merged after configs/defaults.yaml.
+# Gathering world preset; merged after configs/defaults.yaml, before the size preset.
 env:
   name: gathering
+  image_size: 32       # a 9 x 7 grid is legible at 32 x 32
 
 tabular:
   episodes: 10000      # training episodes per seed
+
+train:
+  steps: 20000         # Dreamer: environment steps
+  eval_every: 1000
