@@ -77,25 +77,28 @@ def test_help(run_cli, command):
 # ------------------------------------------------------------------------------- envs
 
 
-def test_envs_text(run_cli):
+def test_envs_text(run_cli, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # ViZDoom writes a _vizdoom folder into the working directory
     code, out, err = run_cli(["envs"])
     assert code == 0
     assert "worlds/CliffWalking-v0  (cliff)  horizon 100" in out
     assert "worlds/Gathering-v0  (gathering)  horizon 150" in out
 
 
-def test_envs_json(run_cli):
+def test_envs_json(run_cli, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
     code, out, _ = run_cli(["envs", "--json"])
     assert code == 0
     rows = json.loads(out)
-    assert [row["short"] for row in rows] == ["cliff", "gathering"]
-    assert [row["id"] for row in rows] == ["worlds/CliffWalking-v0", "worlds/Gathering-v0"]
-    assert [row["horizon"] for row in rows] == [100, 150]
-    assert [row["max_return"] for row in rows] == [1.0, 3.0]
+    assert [row["short"] for row in rows] == ["cliff", "gathering", "doom", "jaco", "youbot"]
+    assert [row["id"] for row in rows][:2] == ["worlds/CliffWalking-v0", "worlds/Gathering-v0"]
+    assert [row["horizon"] for row in rows] == [100, 150, 300, 100, 200]
+    assert [row["max_return"] for row in rows] == [1.0, 3.0, 1.0, 1.0, 6.0]
+    actions = ["Discrete(4)", "Discrete(4)", "Discrete(3)", "Discrete(4)", "Discrete(3)"]
+    assert [row["action_space"] for row in rows] == actions
     for row in rows:
-        assert row["action_space"] == "Discrete(4)"
         assert set(row["observation_spaces"]) == {"vector", "pixels"}
-        assert "(64, 64, 3)" in row["observation_spaces"]["pixels"]
+        assert "(64, 64, " in row["observation_spaces"]["pixels"]
         assert row["description"]
     assert "(2,)" in rows[0]["observation_spaces"]["vector"]
     assert "(5,)" in rows[1]["observation_spaces"]["vector"]
@@ -299,3 +302,18 @@ def test_bad_config_file(run_cli, tmp_path, text, message):
 def test_bad_input_creates_no_run_folder(run_cli, tmp_path):
     assert_usage_error(*run_cli(tabular_args(tmp_path, "--set", "env.layout=#S..#")))
     assert list(tmp_path.iterdir()) == []
+
+
+def test_envs_check_json(run_cli, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    argv = ["envs", "--check", "--env", "cliff", "youbot", "--seeds", "2", "--speed-steps", "50"]
+    code, out, err = run_cli([*argv, "--frames", str(tmp_path / "frames"), "--json"])
+    assert code == 0, err
+    rows = json.loads(out)
+    assert [r["env"] for r in rows] == ["cliff", "youbot"]
+    for r in rows:
+        assert {"env", "scripted_return", "max_return", "steps_per_s"} <= set(r)
+        assert r["scripted_return"] == r["max_return"] and r["steps_per_s"] > 0
+        assert (tmp_path / "frames" / f"{r['env']}.png").is_file()
+    code, _, err = run_cli(["envs", "--check", "--env", "nope"])
+    assert code == 2 and "unknown world" in err
