@@ -66,6 +66,8 @@ import numpy as np
 import vizdoom as vzd
 from gymnasium import spaces
 
+from worlds.arguments import check_common
+
 FORWARD, TURN_LEFT, TURN_RIGHT = 0, 1, 2
 ACTIONS = ("forward", "turn left", "turn right")
 
@@ -336,12 +338,7 @@ class DoomNavigation(gym.Env):
         frame_skip: int = 4,
         turn_degrees: float = 20.0,
     ):
-        if obs not in ("pixels", "vector"):
-            raise ValueError(f"obs must be 'pixels' or 'vector', got '{obs}'")
-        if not isinstance(image_size, int) or not 8 <= image_size <= RESOLUTIONS[-1][1]:
-            raise ValueError(f"image_size must be an integer in [8, 600], got {image_size!r}")
-        if render_mode not in (None, "rgb_array"):
-            raise ValueError(f"render_mode must be 'rgb_array' or None, got '{render_mode}'")
+        check_common(obs, image_size, render_mode, max_size=RESOLUTIONS[-1][1])
         if not isinstance(frame_skip, int) or frame_skip < 1:
             raise ValueError(f"frame_skip must be a positive integer, got {frame_skip!r}")
         if not 0.0 < float(turn_degrees) <= 180.0 or not math.isclose(

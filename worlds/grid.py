@@ -33,6 +33,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from worlds.arguments import check_common
+
 LEGEND = {
     "S": "start",
     "G": "goal",
@@ -165,14 +167,7 @@ class GridWorld(gym.Env):
         slip_prob: float = 0.4,
         render_mode: str | None = "rgb_array",
     ):
-        if obs not in ("vector", "pixels"):
-            raise ValueError(f"obs must be 'vector' or 'pixels', got '{obs}'")
-        if not isinstance(image_size, int) or image_size < 8:
-            raise ValueError(f"image_size must be an integer >= 8, got {image_size!r}")
-        if not 0.0 <= slip_prob <= 1.0:
-            raise ValueError(f"slip_prob must lie in [0, 1], got {slip_prob}")
-        if render_mode not in (None, "rgb_array"):
-            raise ValueError(f"render_mode must be 'rgb_array' or None, got '{render_mode}'")
+        check_common(obs, image_size, render_mode, slip_prob)
         self.rows = parse_layout(
             layout if layout is not None else default_layout(self.default_layout_name)
         )

@@ -51,6 +51,8 @@ os.environ.setdefault("MUJOCO_GL", "egl")  # headless rendering, unless the user
 
 import mujoco  # noqa: E402  (after MUJOCO_GL)
 
+from worlds.arguments import check_common  # noqa: E402
+
 ACTIONS = ("forward", "back", "left", "right")
 FORWARD, BACK, LEFT, RIGHT = 0, 1, 2, 3
 # (d_row, d_col) per action on the map above: row 0 is the far row (x = 0.6 m), column 0
@@ -326,14 +328,7 @@ class JacoGrasp(gym.Env):
         slip_prob: float = 0.4,
         render_mode: str | None = "rgb_array",
     ):
-        if obs not in ("pixels", "vector"):
-            raise ValueError(f"obs must be 'pixels' or 'vector', got '{obs}'")
-        if not isinstance(image_size, int) or image_size < 8:
-            raise ValueError(f"image_size must be an integer >= 8, got {image_size!r}")
-        if not 0.0 <= slip_prob <= 1.0:
-            raise ValueError(f"slip_prob must lie in [0, 1], got {slip_prob}")
-        if render_mode not in (None, "rgb_array"):
-            raise ValueError(f"render_mode must be 'rgb_array' or None, got '{render_mode}'")
+        check_common(obs, image_size, render_mode, slip_prob)
         self.obs_mode = obs
         self.image_size = image_size
         self.slip_prob = float(slip_prob)

@@ -36,6 +36,8 @@ os.environ.setdefault("MUJOCO_GL", "egl")  # headless rendering, unless the user
 
 import mujoco  # noqa: E402  (after MUJOCO_GL)
 
+from worlds.arguments import check_common  # noqa: E402
+
 ACTIONS = ("turn left", "turn right", "forward")
 TURN_LEFT, TURN_RIGHT, FORWARD = 0, 1, 2
 
@@ -246,14 +248,9 @@ class YoubotCover(gym.Env):
         camera: str = "overhead",
         render_mode: str | None = "rgb_array",
     ):
-        if obs not in ("pixels", "vector"):
-            raise ValueError(f"obs must be 'pixels' or 'vector', got '{obs}'")
-        if not isinstance(image_size, int) or image_size < 16:
-            raise ValueError(f"image_size must be an integer >= 16, got {image_size!r}")
+        check_common(obs, image_size, render_mode, min_size=16)
         if camera not in CAMERAS:
             raise ValueError(f"camera must be one of {CAMERAS}, got '{camera}'")
-        if render_mode not in (None, "rgb_array"):
-            raise ValueError(f"render_mode must be 'rgb_array' or None, got '{render_mode}'")
         self.obs_mode = obs
         self.image_size = image_size
         self.camera = camera
