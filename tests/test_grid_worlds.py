@@ -10,6 +10,7 @@ import math
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
+from helpers import rollout
 
 import worlds
 from dreamer_lvs.traps import find_traps
@@ -34,19 +35,6 @@ SHORTCUT = "#####/#...#/#S~G#/#XXX#/#####"
 
 WORLDS = ("cliff", "gathering")
 OBS_MODES = ("vector", "pixels")
-
-
-def rollout(env, actions, seed):
-    """Play ``actions`` (resetting whenever an episode ends); return every step's data."""
-    obs, info = env.reset(seed=seed)
-    trace = [(obs.copy(), info)]
-    for action in actions:
-        obs, reward, terminated, truncated, info = env.step(int(action))
-        trace.append((obs.copy(), reward, terminated, truncated, info))
-        if terminated or truncated:
-            obs, info = env.reset()
-            trace.append((obs.copy(), info))
-    return trace
 
 
 def green_pixels(frame: np.ndarray) -> int:

@@ -18,6 +18,7 @@ pytest.importorskip("dm_control")
 import gymnasium as gym  # noqa: E402
 from gymnasium.utils.env_checker import check_env  # noqa: E402
 from gymnasium.wrappers import TimeLimit  # noqa: E402
+from helpers import rollout
 
 from worlds.jaco import BACK, FORWARD, LEFT, RIGHT, JacoGrasp, cell_xy, revisit_key  # noqa: E402
 
@@ -46,19 +47,6 @@ def pix_env():
     env = JacoGrasp()
     yield env
     env.close()
-
-
-def rollout(env, actions, seed):
-    """Play ``actions`` (resetting whenever an episode ends); return every step's data."""
-    obs, info = env.reset(seed=seed)
-    trace = [(obs.copy(), info)]
-    for action in actions:
-        obs, reward, terminated, truncated, info = env.step(int(action))
-        trace.append((obs.copy(), reward, terminated, truncated, info))
-        if terminated or truncated:
-            obs, info = env.reset()
-            trace.append((obs.copy(), info))
-    return trace
 
 
 def free_cells(env):

@@ -13,6 +13,7 @@ import pytest
 from gymnasium.envs.registration import EnvSpec
 from gymnasium.utils.env_checker import check_env
 from gymnasium.wrappers import TimeLimit
+from helpers import rollout
 
 from worlds.youbot import FORWARD, LIMIT, TURN_LEFT, TURN_RIGHT, YoubotCover, cell_of
 
@@ -35,19 +36,6 @@ def make():
     yield build
     for env in envs:
         env.close()
-
-
-def rollout(env, actions, seed):
-    """Play ``actions`` (resetting whenever an episode ends); return every step's data."""
-    obs, info = env.reset(seed=seed)
-    trace = [(obs.copy(), info)]
-    for action in actions:
-        obs, reward, terminated, truncated, info = env.step(int(action))
-        trace.append((obs.copy(), reward, terminated, truncated, info))
-        if terminated or truncated:
-            obs, info = env.reset()
-            trace.append((obs.copy(), info))
-    return trace
 
 
 def scripted_episode(env, seed):
