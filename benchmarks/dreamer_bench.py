@@ -14,6 +14,7 @@ import resource
 import statistics
 import tempfile
 import time
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -130,6 +131,9 @@ def run(
     ctx = mp.get_context("spawn")
     out = []
     for size in sizes:
-        with ctx.Pool(1) as pool:
-            out.append(pool.apply(_worker, ((size, device, overrides, updates, "cliff", threads),)))
+        # A process pool executor (not multiprocessing.Pool) fails loudly when its worker
+        # dies (e.g. out of memory) instead of waiting forever.
+        with ProcessPoolExecutor(1, mp_context=ctx) as pool:
+            job = (size, device, overrides, updates, "cliff", threads)
+            out.append(pool.submit(_worker, job).result())
     return out

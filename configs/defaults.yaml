@@ -51,8 +51,16 @@ behavior:
   eps: 1.0e-5             # Actor and critic Adam epsilon.
   clip: 100.0             # Actor and critic gradient norm clip.
 
+lvs:
+  revisit: code           # Same-state test: code (latent argmax codes), distance (latent total variation), off.
+  threshold: 0.0          # code: largest fraction of differing groups; distance: largest mean TV distance.
+  horizon: 0              # Imagination horizon of LVS; 0 = behavior.horizon.
+  starts: 512             # Imagination start states per update (of B * T = 1024); 0 = all.
+  bootstrap_revisit: true # Count the bootstrap state s_H in revisit detection.
+  lv_margin: 0            # Do not train Q_lv from last visits in the final N steps of a window.
+
 train:
-  method: dreamer         # Method: dreamer (vanilla).
+  method: dreamer         # Method: dreamer (vanilla), ta (time-awareness) or lvs (last-visit sampling).
   size: small             # Size preset applied (configs/size/*.yaml); for the record.
   steps: 40000            # Environment steps to train for.
   prefill: 1000           # Uniformly random environment steps before training starts.

@@ -14,6 +14,7 @@ import torch.nn.functional as F
 from torch import nn
 
 from dreamer_lvs.behavior import ImagBehavior
+from dreamer_lvs.lvs import LVSBehavior
 from dreamer_lvs.networks import count_parameters, init_weights
 from dreamer_lvs.rssm import State
 from dreamer_lvs.world_model import ObsSpec, WorldModel
@@ -32,8 +33,10 @@ def action_size(space: gym.Space) -> tuple[int, bool]:
 
 def make_behavior(method: str, feat: int, actions: int, discrete: bool, cfg) -> nn.Module:
     """The behaviour learner of ``train.method`` (the seam where LVS and TA plug in)."""
-    if method == "dreamer":
+    if method in ("dreamer", "ta"):  # ta changes the observation and the continue target
         return ImagBehavior(feat, actions, discrete, cfg.model, cfg.behavior)
+    if method == "lvs":
+        return LVSBehavior(feat, actions, discrete, cfg.model, cfg.behavior, cfg.lvs)
     raise ValueError(f"unknown method '{method}'")
 
 
@@ -192,6 +195,32 @@ class Agent(nn.Module):
             action = self.behavior.policy(self.wm.rssm.feature(state), greedy=greedy).float()
         state = {k: v.float() for k, v in state.items()}
         return self.env_action(action), action, (state, action)
+
+    @torch.no_grad()
+    def first_step_actions(self, obs: dict[str, np.ndarray], chunk: int = 256) -> np.ndarray:
+        """``(N,)`` greedy discrete actions for a batch of observations ``(N, ...)``, each
+        seen as the first step of an episode (a fresh model state): the policy "in every
+        state, from that state's observation" that the exact trap analysis needs."""
+        if not self.discrete:
+            raise ValueError("first_step_actions needs a discrete action space")
+        n = len(next(iter(obs.values())))
+        out = []
+        for i in range(0, n, chunk):
+            part = {
+                k: torch.as_tensor(v[i : i + chunk], device=self.device) for k, v in obs.items()
+            }
+            m = len(next(iter(part.values())))
+            state, action = (
+                self.wm.rssm.initial(m),
+                torch.zeros(m, self.actions, device=self.device),
+            )
+            first = torch.ones(m, dtype=torch.bool, device=self.device)
+            with self.autocast():
+                embed = self.wm.encode(part)
+                state, _ = self.wm.rssm.obs_step(state, action, embed, first, greedy=True)
+                act = self.behavior.policy(self.wm.rssm.feature(state), greedy=True)
+            out.append(act.argmax(-1).cpu().numpy())
+        return np.concatenate(out)
 
     def env_action(self, action: torch.Tensor):
         """Model action ``(1, A)`` -> an action of the environment's space."""

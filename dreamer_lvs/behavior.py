@@ -99,3 +99,7 @@ class ImagBehavior(nn.Module):
     def policy(self, feat: torch.Tensor, greedy: bool = False) -> torch.Tensor:
         """Actions ``(N, A)`` for model features ``(N, F)``."""
         return self.actor.sample(feat, greedy)
+
+    def values(self, feat: torch.Tensor) -> dict[str, torch.Tensor]:
+        """``{"v"}`` ``(N,)`` for logging at chosen states."""
+        return {"v": self.critic.value(feat)}

@@ -385,7 +385,8 @@ def _print_parameters(agent, file) -> None:
 
 def cmd_eval(args: argparse.Namespace) -> int:
     from dreamer_lvs.checkpoint import FILENAME, load_checkpoint
-    from dreamer_lvs.trainer import build_agent, evaluate, setup_torch, world_max_return
+    from dreamer_lvs.evaluation import evaluate
+    from dreamer_lvs.trainer import build_agent, setup_torch, world_max_return
 
     run_dir = _run_folder(args.run_dir)
     overrides = [f"train.device={args.device}"] if args.device else []
@@ -400,8 +401,9 @@ def cmd_eval(args: argparse.Namespace) -> int:
         msg = str(exc).splitlines()[0]
         raise UsageError(f"checkpoint does not fit the run's config: {msg}") from None
     agent.eval()
-    episodes = evaluate(agent, env, args.episodes, args.seed)
+    result = evaluate(agent, env, args.episodes, args.seed, cfg)
     env.close()
+    episodes = result["episodes"]
     returns = np.array([e["return"] for e in episodes])
     best = world_max_return(cfg.env.name)
     success = None if best is None else float(np.mean(returns >= best - 1e-6))
@@ -410,14 +412,22 @@ def cmd_eval(args: argparse.Namespace) -> int:
         "std_return": float(returns.std()),
         "success_rate": success,
         "episodes": len(episodes),
+        "trap_states": result["trap_states"],
+        "cycle_rate": result["cycle_rate"],
+        "revisit_precision": result["revisit_precision"],
+        "revisit_recall": result["revisit_recall"],
+        "start_values": result["start_values"],
     }
     if args.json:
         print(json.dumps(out))
     else:
         rate = "n/a" if success is None else f"{success:.2f}"
+        traps = "n/a" if out["trap_states"] is None else str(out["trap_states"])
+        cycles = "n/a" if out["cycle_rate"] is None else f"{out['cycle_rate']:.2f}"
         print(
             f"{cfg.env.name}: greedy return {out['mean_return']:.3f} +- {out['std_return']:.3f}"
-            f" over {len(episodes)} episodes, success rate {rate}"
+            f" over {len(episodes)} episodes, success rate {rate}, trap states {traps},"
+            f" cycle rate {cycles}"
         )
     return 0
 

@@ -171,10 +171,54 @@ class BehaviorConfig:
 
 
 @dataclass(frozen=True)
+class LVSConfig:
+    """Last-visit sampling in imagination (``train.method=lvs``)."""
+
+    revisit: str = _opt(
+        "code",
+        "Same-state test: code (latent argmax codes), distance (latent total variation), "
+        "or off (no revisits: a plain Q critic). oracle (simulator keys) is measured at "
+        "evaluations only.",
+    )
+    threshold: float = _opt(
+        0.0,
+        "code: largest fraction of differing latent groups; distance: largest mean "
+        "total-variation distance; still the same state.",
+    )
+    horizon: int = _opt(0, "Imagination horizon of LVS; 0 = behavior.horizon.")
+    starts: int = _opt(
+        512,
+        "Imagination start states per update, drawn from the B * T posterior states "
+        "(0 = all); 512 of 1024 keeps an LVS update's cost close to Dreamer's.",
+    )
+    bootstrap_revisit: bool = _opt(
+        True, "Count the bootstrap state s_H in revisit detection (a return to s_t at s_H)."
+    )
+    lv_margin: int = _opt(
+        0, "Do not train Q_lv from last visits in the final N steps of a window (0: train all)."
+    )
+
+    def __post_init__(self):
+        _require(
+            self.revisit in ("code", "distance", "off"),
+            "lvs.revisit",
+            "must be code, distance or off (oracle keys exist on real episodes only)",
+            self.revisit,
+        )
+        _require(0 <= self.threshold <= 1, "lvs.threshold", "must lie in [0, 1]", self.threshold)
+        for key in ("horizon", "starts", "lv_margin"):
+            _require(getattr(self, key) >= 0, f"lvs.{key}", "must be >= 0", getattr(self, key))
+
+
+@dataclass(frozen=True)
 class TrainConfig:
     """The training loop."""
 
-    method: str = _opt("dreamer", "Method: dreamer (vanilla).")
+    method: str = _opt(
+        "dreamer",
+        "Method: dreamer (vanilla), ta (time-awareness: elapsed time observed, timeouts "
+        "terminal) or lvs (last-visit sampling).",
+    )
     size: str = _opt("small", "Size preset applied (configs/size/*.yaml); for the record.")
     steps: int = _opt(40000, "Environment steps to train for.")
     prefill: int = _opt(1000, "Uniformly random environment steps before training starts.")
@@ -228,7 +272,7 @@ class TrainConfig:
         )
 
 
-METHODS = ("dreamer",)
+METHODS = ("dreamer", "ta", "lvs")
 """Dreamer-family methods of ``train.method``."""
 
 
@@ -242,6 +286,7 @@ class Config:
     tabular: TabularConfig = _section(TabularConfig, "The tabular Monte Carlo agent.")
     model: ModelConfig = _section(ModelConfig, "The world model.")
     behavior: BehaviorConfig = _section(BehaviorConfig, "Actor-critic learning in imagination.")
+    lvs: LVSConfig = _section(LVSConfig, "Last-visit sampling in imagination.")
     train: TrainConfig = _section(TrainConfig, "The Dreamer training loop.")
 
     def __post_init__(self):

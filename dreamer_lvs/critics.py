@@ -1,7 +1,8 @@
-"""Critics: DreamerV3's two-hot state-value critic with a slow EMA copy, and the return
-normaliser (EMA of the 5th-95th percentile range).
+"""Critics: DreamerV3's two-hot state-value critic with a slow EMA copy, LVS's dual
+action-value critic (Q_rv, Q_lv), and the return normaliser (EMA of the 5th-95th
+percentile range).
 
-Shape legend: H horizon, N start states, F feature, K bins.
+Shape legend: H horizon, N start states, F feature, A actions, K bins, U torso width.
 """
 
 from __future__ import annotations
@@ -42,6 +43,103 @@ class Critic(nn.Module):
         if slowreg:
             loss = loss + slowreg * self.twohot.nll(logits, self.slow_value(feat).detach())
         return loss
+
+    @torch.no_grad()
+    def update_slow(self, fraction: float) -> None:
+        for slow, fast in zip(self.slow.parameters(), self.net.parameters(), strict=True):
+            slow.lerp_(fast, fraction)
+
+
+class QCritic(nn.Module):
+    """LVS's dual critic: ``Q_rv(s, a)`` and ``Q_lv(s, a)`` for every discrete action, each
+    a two-hot distribution over symlog bins (the head type of Dreamer's critic), each with
+    its slow copy. ``Q = Q_rv + Q_lv`` is the action value the actor follows.
+
+    Cost: each head's torso runs once per state (:meth:`hidden`); the all-action output
+    (``A x K`` logits) is only evaluated without gradients, and the loss evaluates the
+    ``K`` logits of the taken action alone (one product per action over its samples).
+    """
+
+    PARTS = ("rv", "lv")
+
+    def __init__(self, feat: int, actions: int, units: int, layers: int, bins: int = 255):
+        super().__init__()
+        self.actions, self.bins = actions, bins
+        self.net = nn.ModuleDict(
+            {p: Head(feat, actions * bins, units, layers, zero_init=True) for p in self.PARTS}
+        )
+        self.slow = copy.deepcopy(self.net).requires_grad_(False)
+        self.twohot = TwoHot(bins)
+
+    def hidden(self, feat: torch.Tensor, slow: bool = False) -> dict[str, torch.Tensor]:
+        """Torso outputs ``{part: (..., U)}`` of features ``(..., F)``."""
+        nets = self.slow if slow else self.net
+        return {p: nets[p].mlp(feat) for p in self.PARTS}
+
+    def q_from_hidden(
+        self, hidden: dict[str, torch.Tensor], slow: bool = False
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """``(Q_rv, Q_lv)``, each ``(..., A)``, from :meth:`hidden` outputs."""
+        nets = self.slow if slow else self.net
+        out = []
+        for p in self.PARTS:
+            h = hidden[p]
+            logits = nets[p].out(h).view(*h.shape[:-1], self.actions, self.bins)
+            out.append(self.twohot.mean(logits))
+        return out[0], out[1]
+
+    def q(self, feat: torch.Tensor, slow: bool = False) -> tuple[torch.Tensor, torch.Tensor]:
+        """``(Q_rv, Q_lv)``, each ``(..., A)``, for features ``(..., F)``."""
+        return self.q_from_hidden(self.hidden(feat, slow), slow)
+
+    def _taken_logits(self, head: Head, h: torch.Tensor, index: torch.Tensor) -> torch.Tensor:
+        # h: (..., U), index: (...) taken actions -> (..., K) logits of those actions,
+        # one matrix product per action over the samples that took it.
+        weight = head.out.weight.view(self.actions, self.bins, -1)  # (A, K, U)
+        bias = head.out.bias.view(self.actions, self.bins)  # (A, K)
+        flat_h, flat_i = h.reshape(-1, h.shape[-1]), index.reshape(-1)
+        out = flat_h.new_zeros(flat_h.shape[0], self.bins)
+        for a in range(self.actions):
+            rows = (flat_i == a).nonzero(as_tuple=True)[0]
+            if rows.numel():
+                logits = nn.functional.linear(flat_h[rows], weight[a], bias[a])
+                out = out.index_copy(0, rows, logits.to(out.dtype))
+        return out.view(*index.shape, self.bins)
+
+    def loss(
+        self,
+        feat: torch.Tensor,
+        action: torch.Tensor,
+        rv: torch.Tensor,
+        lv: torch.Tensor,
+        lv_mask: torch.Tensor,
+        slowreg: float,
+        hidden: dict[str, torch.Tensor] | None = None,
+    ) -> torch.Tensor:
+        """``(...)`` NLL of the targets at the taken actions, plus the slow regulariser.
+
+        Args:
+            feat: ``(..., F)`` states; action: ``(..., A)`` one-hot taken actions.
+            rv: ``(...)`` revisit targets (every step); lv: ``(...)`` last-visit targets,
+                trained only where ``lv_mask`` ``(...)`` is True.
+            hidden: :meth:`hidden` of ``feat``, when already computed (with gradients).
+        """
+        index = action.argmax(-1)  # (...)
+        hidden = self.hidden(feat) if hidden is None else hidden
+        if slowreg:
+            with torch.no_grad():
+                slow_hidden = self.hidden(feat, slow=True)
+        total = 0.0
+        for part, target, mask in (("rv", rv, None), ("lv", lv, lv_mask)):
+            logits = self._taken_logits(self.net[part], hidden[part], index)  # (..., K)
+            loss = self.twohot.nll(logits, target.detach())
+            if slowreg:
+                with torch.no_grad():
+                    slow = self._taken_logits(self.slow[part], slow_hidden[part], index)
+                    slow_mean = self.twohot.mean(slow)
+                loss = loss + slowreg * self.twohot.nll(logits, slow_mean)
+            total = total + (loss if mask is None else loss * mask.float())
+        return total
 
     @torch.no_grad()
     def update_slow(self, fraction: float) -> None:

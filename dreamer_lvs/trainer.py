@@ -28,6 +28,7 @@ from dreamer_lvs.checkpoint import (
 )
 from dreamer_lvs.config import config_to_dict
 from dreamer_lvs.envs import make_env
+from dreamer_lvs.evaluation import evaluate
 from dreamer_lvs.io import atomic_write_json
 from dreamer_lvs.logger import RunLogger, read_jsonl
 from dreamer_lvs.replay import Replay
@@ -88,26 +89,6 @@ def build_agent(cfg, env, device: torch.device) -> Agent:
     """An agent for ``env``'s spaces."""
     spec = ObsSpec.from_space(env.observation_space)
     return Agent(spec, env.action_space, cfg, device)
-
-
-def evaluate(agent: Agent, env, episodes: int, seed: int) -> list[dict[str, Any]]:
-    """Greedy episodes (argmax actions, latent modes); one dict per episode."""
-    spec = ObsSpec.from_space(env.observation_space)
-    out = []
-    for i in range(episodes):
-        obs, _ = env.reset(seed=seed + i)
-        carry = agent.initial_carry()
-        first, total, length = True, 0.0, 0
-        while True:
-            action, _, carry = agent.act(spec.split(obs), first, carry, greedy=True)
-            obs, reward, terminated, truncated, _ = env.step(action)
-            first = False
-            total += float(reward)
-            length += 1
-            if terminated or truncated:
-                break
-        out.append({"return": total, "length": length, "terminated": bool(terminated)})
-    return out
 
 
 class Trainer:
@@ -274,7 +255,10 @@ class Trainer:
         self.episode_return += float(reward)
         self.episode_length += 1
         done = terminated or truncated
-        self.step = self._record(self.obs, model_action, reward, False, done, terminated)
+        # A timeout is a truncation (the continue head learns true ends only), except for
+        # ta, whose observation holds the time: there the timeout is a real termination.
+        terminal = terminated or (truncated and self.cfg.train.method == "ta")
+        self.step = self._record(self.obs, model_action, reward, False, done, terminal)
         if done:
             self.replay.add(self.step)
             c.episodes += 1
@@ -322,8 +306,9 @@ class Trainer:
     def _evaluate(self) -> None:
         c, t = self.counters, self.cfg.train
         seed = EVAL_SEED_BASE + c.evals * t.eval_episodes
-        episodes = evaluate(self.agent, self.eval_env, t.eval_episodes, seed)
+        result = evaluate(self.agent, self.eval_env, t.eval_episodes, seed, self.cfg)
         c.evals += 1
+        episodes = result["episodes"]
         returns = [e["return"] for e in episodes]
         successes = [self._success(r) for r in returns]
         record = {
@@ -334,6 +319,19 @@ class Trainer:
             "returns": returns,
             "lengths": [e["length"] for e in episodes],
         }
+        for key in ("trap_states", "trap", "cycle_rate", "revisit_precision", "revisit_recall"):
+            record[key] = result[key]
+        record["revisit_pairs"] = result["revisit_pairs"]
+        values = result["start_values"] or {}
+        for key, value in values.items():  # v (dreamer, ta) or q_rv / q_lv per action (lvs)
+            record[f"start_{key}"] = value
+            if isinstance(value, list) and key in ("q_rv", "q_lv"):
+                record[f"start_{key}_max"] = float(max(value))
+        if "q_rv" in values:
+            q = np.add(values["q_rv"], values["q_lv"])
+            record["start_q_max"] = float(q.max())
+        if "v" in values:
+            record["start_v"] = float(values["v"])
         self.logger.write("evals", record, step=c.env_steps)
 
     def _log_metrics(self, last):

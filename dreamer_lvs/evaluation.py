@@ -1,0 +1,135 @@
+"""Greedy evaluation of a Dreamer-family agent: returns, traps, cycles, values at the
+start state, and the latent revisit detector scored against the world's oracle keys.
+
+- Grid worlds (an exact model): the agent's greedy action in every state, from that
+  state's observation alone (a fresh model state), goes through the exact trap analysis
+  of Definition 2 (``traps.find_traps``): ``trap_states`` is the number of states inside
+  transient traps of that policy. ``ta``'s policy depends on the time, so its policy graph
+  over positions is not defined; as for the tabular agents its trap flag comes from the
+  cycle detector and ``trap_states`` is None.
+- Every world: ``cycle_rate``, the fraction of greedy episodes that end in a closed
+  cycle (``traps.detect_cycle`` on the ``revisit_key`` sequence).
+- ``revisit_precision`` / ``revisit_recall``: over all pairs of steps of the evaluation
+  episodes, the latent detector (``lvs.revisit`` and ``lvs.threshold``; ``code`` when
+  LVS detection is off) against equality of the oracle keys.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import torch
+
+from dreamer_lvs.revisit import LATENT_MODES, PairCounts, key_id, same_state
+from dreamer_lvs.traps import detect_cycle, find_traps
+from dreamer_lvs.world_model import ObsSpec
+
+
+def run_episodes(agent, env, episodes: int, seed: int) -> list[dict[str, Any]]:
+    """Greedy episodes (argmax actions, latent modes) with their per-step records."""
+    spec = ObsSpec.from_space(env.observation_space)
+    out = []
+    for i in range(episodes):
+        obs, info = env.reset(seed=seed + i)
+        carry = agent.initial_carry()
+        first, rewards, keys, logits = True, [], [info.get("revisit_key")], []
+        start_values = None
+        while True:
+            action, _, carry = agent.act(spec.split(obs), first, carry, greedy=True)
+            if first:
+                with torch.no_grad():
+                    feat = agent.wm.rssm.feature(carry[0])
+                    values = agent.behavior.values(feat)
+                start_values = {k: v[0].float().cpu().numpy().tolist() for k, v in values.items()}
+            logits.append(carry[0]["logits"][0].float().cpu())
+            obs, reward, terminated, truncated, info = env.step(action)
+            first = False
+            rewards.append(float(reward))
+            keys.append(info.get("revisit_key"))
+            if terminated or truncated:
+                break
+        out.append(
+            {
+                "return": float(sum(rewards)),
+                "length": len(rewards),
+                "terminated": bool(terminated),
+                "truncated": bool(truncated and not terminated),
+                "rewards": rewards,
+                "keys": keys,  # s_0 .. s_T
+                "logits": torch.stack(logits),  # (T, S, K): states s_0 .. s_{T-1}
+                "start_values": start_values,
+            }
+        )
+    return out
+
+
+def greedy_grid_policy(agent, env) -> np.ndarray | None:
+    """``(S,)`` the agent's greedy action in every state of a grid world's exact model,
+    each from its observation alone; None for worlds without an exact model."""
+    base = env.unwrapped
+    if not hasattr(base, "model") or not hasattr(base, "observe"):
+        return None
+    model = base.model()
+    spec = ObsSpec.from_space(env.observation_space)
+    obs = [spec.split(base.observe(s)) for s in model.states]
+    batch = {k: np.stack([o[k] for o in obs]) for k in obs[0]}
+    return agent.first_step_actions(batch)
+
+
+def evaluate(agent, env, episodes: int, seed: int, cfg=None) -> dict[str, Any]:
+    """Greedy episodes and the trap, cycle and revisit figures of one evaluation.
+
+    Returns:
+        ``{"episodes": [...], "trap_states", "trap", "cycle_rate", "start_values",
+        "revisit_precision", "revisit_recall", "revisit_pairs"}``.
+    """
+    eps = run_episodes(agent, env, episodes, seed)
+    cycles = [
+        detect_cycle(e["keys"], e["rewards"], e["truncated"]) is not None
+        for e in eps
+        if None not in e["keys"]
+    ]
+    cycle_rate = float(np.mean(cycles)) if cycles else None
+    method = cfg.train.method if cfg is not None else "dreamer"
+    trap_states, trap = None, None
+    if method != "ta":
+        policy = greedy_grid_policy(agent, env)
+        if policy is not None:
+            model = env.unwrapped.model()
+            report = find_traps(model.P, policy, model.terminal, model.start)
+            trap_states, trap = len(report.transient_states), report.has_transient_trap
+    if trap is None and cycle_rate is not None:
+        trap = cycle_rate > 0
+    counts = revisit_counts(eps, cfg)
+    return {
+        "episodes": [
+            {k: e[k] for k in ("return", "length", "terminated", "truncated")} for e in eps
+        ],
+        "trap_states": trap_states,
+        "trap": trap,
+        "cycle_rate": cycle_rate,
+        "start_values": eps[0]["start_values"] if eps else None,
+        "revisit_precision": None if counts is None else counts.precision,
+        "revisit_recall": None if counts is None else counts.recall,
+        "revisit_pairs": None if counts is None else counts.actual,
+    }
+
+
+def revisit_counts(eps: list[dict[str, Any]], cfg=None) -> PairCounts | None:
+    """The latent detector against the oracle keys over the episodes' steps."""
+    mode, threshold, unimix = "code", 0.0, 0.01
+    if cfg is not None:
+        if cfg.lvs.revisit in LATENT_MODES:
+            mode, threshold = cfg.lvs.revisit, cfg.lvs.threshold
+        unimix = cfg.model.unimix
+    counts = PairCounts()
+    for e in eps:
+        keys = e["keys"][:-1]  # s_0 .. s_{T-1}, the states of the logits
+        if None in keys:
+            return None
+        ids = torch.tensor([key_id(k) for k in keys])[:, None]  # (T, 1)
+        actual = same_state(None, "oracle", keys=ids)[..., 0].numpy()
+        predicted = same_state(e["logits"][:, None], mode, threshold, unimix=unimix)[..., 0]
+        counts.add(predicted.numpy(), actual)
+    return counts

@@ -1,0 +1,213 @@
+"""Last-visit sampling (LVS) inside Dreamer's imagination.
+
+The paper (Algorithm 1, typo corrected) splits each Monte Carlo return at the last visit
+of the state it starts from: the revisit part ``rv`` (rewards up to the last visit) is
+learned at every step, the last-visit part ``lv`` only at steps whose state is never
+visited again. Dreamer learns from short imagined windows bootstrapped at their end, so
+here the split happens inside each window of ``H`` steps: the return of step t is the
+n-step return to the window end ``G_t = r_{t+1} + gamma c_{t+1} G_{t+1}``,
+``G_H = V(s_H)`` (lambda = 1 inside the window, as the paper's Monte Carlo targets), and
+revisits are detected among the window's states (optionally including ``s_H``) from the
+world model's latents (``revisit.py``).
+
+The critic is dual (``Q_rv``, ``Q_lv`` per discrete action); the actor follows
+``Q = Q_rv + Q_lv`` over all actions, normalised like Dreamer's advantages, with
+Dreamer's entropy bonus.
+
+Shape legend: H horizon, N start states, F feature, A actions, S latent groups,
+K classes.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import torch
+from torch import nn
+
+from dreamer_lvs.critics import QCritic, ReturnNorm
+from dreamer_lvs.networks import Actor
+from dreamer_lvs.revisit import same_state
+from dreamer_lvs.rssm import State
+
+
+class WindowTargets(NamedTuple):
+    """LVS targets of imagined windows.
+
+    Attributes:
+        ret: ``(H, N)`` n-step returns ``G_t`` to the window end (bootstrapped).
+        rv: ``(H, N)`` revisit targets ``G_t - G_{t_lv(t)}`` (0 at a last visit).
+        lv: ``(H, N)`` last-visit targets ``G_t`` where ``lv_mask``, else 0.
+        lv_mask: ``(H, N)`` bool, steps that train ``Q_lv`` (last visits, minus the final
+            ``lv_margin`` steps of the window).
+        last_index: ``(H, N)`` int, ``t_lv(t)`` (``H`` when the revisit is ``s_H``).
+    """
+
+    ret: torch.Tensor
+    rv: torch.Tensor
+    lv: torch.Tensor
+    lv_mask: torch.Tensor
+    last_index: torch.Tensor
+
+
+def window_targets(
+    reward: torch.Tensor,
+    cont: torch.Tensor,
+    same: torch.Tensor,
+    bootstrap: torch.Tensor,
+    discount: float = 1.0,
+    bootstrap_revisit: bool = True,
+    lv_margin: int = 0,
+) -> WindowTargets:
+    """Split the returns of imagined windows at the last visit of each state.
+
+    For states ``s_0 .. s_H`` and actions ``a_0 .. a_{H-1}``:
+
+    - ``G_t = r_{t+1} + discount * c_{t+1} * G_{t+1}``, ``G_H = bootstrap``;
+    - ``t_lv(t)`` is the largest ``i > t`` (``i <= H - 1``, or ``<= H`` with
+      ``bootstrap_revisit``) with ``same[t, i]`` and ``s_i`` reached (no predicted
+      termination before it: the running product of ``cont`` above 0.5), else ``t``;
+    - ``rv(t) = G_t - G_{t_lv(t)}``; ``lv(t) = G_t`` where ``t_lv(t) == t``.
+
+    At gamma = 1, ``rv(t)`` is the sum of the rewards from t up to the last visit and
+    ``rv(t) + G_{t_lv(t)} = G_t``: the paper's split of Theorem 3.
+
+    Args:
+        reward: ``(H, N)`` ``r_{t+1}``, the reward on arriving in ``s_{t+1}``.
+        cont: ``(H, N)`` ``c_{t+1}`` in [0, 1], 0 where ``s_{t+1}`` is terminal.
+        same: ``(H + 1, H + 1, N)`` bool, ``same[t, i]``: ``s_i`` is the state ``s_t``.
+        bootstrap: ``(N,)`` value of ``s_H``.
+        discount: gamma.
+        bootstrap_revisit: whether a return to ``s_t`` at ``s_H`` counts as a revisit.
+        lv_margin: steps ``t >= H - lv_margin`` do not train ``Q_lv``.
+
+    Returns:
+        :class:`WindowTargets`.
+    """
+    H, N = reward.shape
+    if cont.shape != (H, N) or same.shape != (H + 1, H + 1, N) or bootstrap.shape != (N,):
+        raise ValueError(
+            f"window_targets: reward {tuple(reward.shape)}, cont {tuple(cont.shape)}, "
+            f"same {tuple(same.shape)}, bootstrap {tuple(bootstrap.shape)} disagree"
+        )
+    rets = [bootstrap]
+    for t in range(H - 1, -1, -1):
+        rets.append(reward[t] + discount * cont[t] * rets[-1])
+    full = torch.stack(rets[::-1], 0)  # (H+1, N): G_0 .. G_H
+    alive = torch.cat([torch.ones_like(cont[:1]), torch.cumprod(cont, 0)], 0) > 0.5  # (H+1, N)
+    time = torch.arange(H + 1, device=reward.device)
+    later = time[None, :] > time[:, None]  # (H+1, H+1): i > t
+    if not bootstrap_revisit:
+        later = later & (time[None, :] < H)
+    revisit = same[:H] & later[:H, :, None] & alive[None, :, :]  # (H, H+1, N)
+    index = torch.where(revisit, time[None, :, None], -1).amax(1)  # (H, N)
+    own = time[:H, None].expand(H, N)
+    last_index = torch.where(index >= 0, index, own)  # (H, N)
+    ret = full[:H]  # (H, N)
+    at_last = full.gather(0, last_index)  # (H, N): G_{t_lv(t)}
+    last = last_index == own
+    lv_mask = last & (own < H - lv_margin)
+    rv = ret - at_last
+    lv = torch.where(lv_mask, ret, torch.zeros_like(ret))
+    return WindowTargets(ret=ret, rv=rv, lv=lv, lv_mask=lv_mask, last_index=last_index)
+
+
+class LVSBehavior(nn.Module):
+    """Dreamer's actor with LVS's dual critic, trained in imagination.
+
+    Args:
+        feat: RSSM feature size F.
+        actions: number of discrete actions A (LVS needs discrete actions).
+        discrete: must be True.
+        model_cfg: a ``ModelConfig``.
+        cfg: a ``BehaviorConfig`` (discount, entropy, slow critic, ...).
+        lvs_cfg: an ``LVSConfig`` (revisit test, horizon, start states).
+    """
+
+    def __init__(self, feat: int, actions: int, discrete: bool, model_cfg, cfg, lvs_cfg):
+        super().__init__()
+        if not discrete:
+            raise ValueError("method lvs needs a discrete action space (Q per action)")
+        self.cfg, self.lvs, self.discrete = cfg, lvs_cfg, True
+        self.unimix = model_cfg.unimix
+        units, layers = model_cfg.units, model_cfg.mlp_layers
+        self.actor = Actor(feat, actions, True, units, layers, model_cfg.unimix)
+        self.critic = QCritic(feat, actions, units, layers, model_cfg.bins)
+        self.retnorm = ReturnNorm(cfg.retnorm_decay)
+
+    @property
+    def horizon(self) -> int:
+        return self.lvs.horizon or self.cfg.horizon
+
+    def imagine(self, wm, start: State, start_cont: torch.Tensor):
+        """Imagined windows from (a subset of) ``start``; like ``ImagBehavior.imagine``
+        plus the latent logits ``(H + 1, N, S, K)`` for revisit detection."""
+        n = start_cont.shape[0]
+        if self.lvs.starts and self.lvs.starts < n:
+            pick = torch.randperm(n, device=start_cont.device)[: self.lvs.starts]
+            start = {k: v[pick] for k, v in start.items()}
+            start_cont = start_cont[pick]
+        with torch.no_grad():
+            policy = lambda f: self.actor.sample(f)  # noqa: E731
+            states, action = wm.rssm.imagine(policy, start, self.horizon)
+            feat = wm.rssm.feature(states)  # (H+1, N, F)
+            reward = wm.reward(feat[1:])  # (H, N)
+            cont = wm.cont(feat[1:], mode=self.cfg.cont_mode)  # (H, N)
+        disc = self.cfg.discount * cont
+        weight = torch.cumprod(torch.cat([start_cont[None], disc[:-1]], 0), 0)  # (H, N)
+        return feat, action, reward, cont, weight.detach(), states["logits"]
+
+    def loss(self, wm, start: State, start_cont: torch.Tensor):
+        """Actor and critic losses of one imagination batch (see :func:`window_targets`)."""
+        feat, action, reward, cont, weight, logits = self.imagine(wm, start, start_cont)
+        lv = self.lvs
+        hidden = self.critic.hidden(feat[:-1])  # torso of s_0 .. s_{H-1}, with gradients
+        with torch.no_grad():
+            same = same_state(logits, lv.revisit, lv.threshold, unimix=self.unimix)
+            last_hidden = self.critic.hidden(feat[-1:])  # s_H: bootstrap only
+            both = {p: torch.cat([hidden[p].detach(), last_hidden[p]], 0) for p in hidden}
+            q_rv, q_lv = self.critic.q_from_hidden(both)  # (H+1, N, A) each
+            q = q_rv + q_lv
+            probs = self.actor.dist(feat).probs  # (H+1, N, A)
+            value = (probs * q).sum(-1)  # (H+1, N)
+            tg = window_targets(
+                reward.float(),
+                cont.float(),
+                same,
+                value[-1],
+                self.cfg.discount,
+                lv.bootstrap_revisit,
+                lv.lv_margin,
+            )
+        scale = self.retnorm.update(tg.ret)
+        dist = self.actor.dist(feat[:-1])
+        entropy = dist.entropy()  # (H, N)
+        adv = ((q[:-1] - value[:-1, :, None]) / scale).detach()  # (H, N, A)
+        objective = (dist.probs * adv).sum(-1)  # (H, N): all-action policy gradient
+        actor = -(weight * (objective + self.cfg.entropy * entropy)).mean()
+        critic_loss = self.critic.loss(
+            feat[:-1], action, tg.rv, tg.lv, tg.lv_mask, self.cfg.slowreg, hidden=hidden
+        )
+        critic = (weight * critic_loss).mean()
+        reached = weight.sum().clamp(min=1e-6)
+        taken = action.argmax(-1, keepdim=True)
+        metrics = {
+            "imag_return": ((weight * tg.ret).sum() / reached).detach(),
+            "imag_reward": ((weight * reward).sum() / reached).detach(),
+            "value": value.mean().detach(),
+            "q_rv": q_rv[:-1].gather(-1, taken).mean().detach(),
+            "q_lv": q_lv[:-1].gather(-1, taken).mean().detach(),
+            "last_visit_fraction": tg.lv_mask.float().mean().detach(),
+            "actor_entropy": entropy.mean().detach(),
+            "return_scale": scale.detach(),
+        }
+        return {"actor": actor, "critic": critic}, metrics
+
+    def policy(self, feat: torch.Tensor, greedy: bool = False) -> torch.Tensor:
+        """Actions ``(N, A)`` for model features ``(N, F)``."""
+        return self.actor.sample(feat, greedy)
+
+    def values(self, feat: torch.Tensor) -> dict[str, torch.Tensor]:
+        """``{"q_rv", "q_lv"}`` ``(N, A)`` for logging at chosen states."""
+        q_rv, q_lv = self.critic.q(feat)
+        return {"q_rv": q_rv, "q_lv": q_lv}

@@ -1,0 +1,222 @@
+"""LVS inside Dreamer: the window target function against hand-computed oracles, the
+dual critic, and revisit detection on synthetic latents."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from dreamer_lvs.critics import QCritic
+from dreamer_lvs.lvs import window_targets
+from dreamer_lvs.returns import lvs_split
+from dreamer_lvs.revisit import PairCounts, key_id, same_state
+
+
+def targets(states, rewards, conts=None, bootstrap=0.0, **kw):
+    """window_targets for one window whose states s_0 .. s_H are given as labels."""
+    H = len(rewards)
+    assert len(states) == H + 1
+    ids = torch.tensor([hash(s) for s in states])[:, None]  # (H+1, 1)
+    same = same_state(None, "oracle", keys=ids)
+    reward = torch.tensor(rewards, dtype=torch.float64)[:, None]
+    cont = torch.tensor(conts if conts is not None else [1.0] * H, dtype=torch.float64)[:, None]
+    out = window_targets(reward, cont, same, torch.tensor([bootstrap], dtype=torch.float64), **kw)
+    return {k: v[:, 0].tolist() for k, v in out._asdict().items()}
+
+
+def test_no_loop_every_step_is_a_last_visit():
+    # A -> B -> C -> goal (terminal), reward 1 on arrival.
+    out = targets("ABCG", [0, 0, 1], [1, 1, 0], bootstrap=7.0)
+    assert out["ret"] == [1, 1, 1]  # the bootstrap is cut by the termination
+    assert out["rv"] == [0, 0, 0]
+    assert out["lv"] == [1, 1, 1]
+    assert out["lv_mask"] == [True, True, True]
+    assert out["last_index"] == [0, 1, 2]
+
+
+def test_loop_then_goal():
+    # A -(a1)-> B -> A -(a2)-> goal: the looping action at t=0 gets rv = 0 and no lv sample.
+    out = targets("ABAG", [0, 0, 1], [1, 1, 0])
+    assert out["ret"] == [1, 1, 1]
+    assert out["last_index"] == [2, 1, 2]
+    assert out["rv"] == [0, 0, 0]
+    assert out["lv_mask"] == [False, True, True]
+    assert out["lv"] == [0, 1, 1]
+
+
+def test_reward_inside_the_loop_goes_to_rv():
+    # A -> B (reward 0.5) -> A -> C (reward 1), window cut at C with bootstrap 2.
+    out = targets("ABAC", [0.5, 0, 1], bootstrap=2.0)
+    assert out["ret"] == [3.5, 3.0, 3.0]
+    assert out["rv"] == [0.5, 0.0, 0.0]  # G_0 - G_2
+    assert out["lv"] == [0.0, 3.0, 3.0]
+    # Theorem 3's split: rv(t) + G_{t_lv(t)} = G_t
+    at_last = [out["ret"][i] for i in out["last_index"]]
+    assert np.allclose(np.add(out["rv"], at_last), out["ret"])
+
+
+def test_double_loop():
+    # A B A B A -> C: the last visit of A is t=4, of B t=3.
+    out = targets("ABABAC", [0, 0, 0, 0, 1], bootstrap=0.0)
+    assert out["last_index"] == [4, 3, 4, 3, 4]
+    assert out["lv_mask"] == [False, False, False, True, True]
+    assert out["rv"] == [0, 0, 0, 0, 0]
+    assert out["lv"] == [0, 0, 0, 1, 1]
+
+
+def test_loop_cut_by_the_window_end():
+    # A -> B -> A = s_H: the return to A happens at the bootstrap state.
+    with_bootstrap = targets("ABA", [0, 0], bootstrap=0.7)
+    assert with_bootstrap["last_index"] == [2, 1]
+    assert with_bootstrap["lv_mask"] == [False, True]
+    assert np.allclose(with_bootstrap["rv"], [0.0, 0.0])  # G_0 - V(s_H)
+    without = targets("ABA", [0, 0], bootstrap=0.7, bootstrap_revisit=False)
+    assert without["last_index"] == [0, 1]
+    assert without["lv_mask"] == [True, True]  # the leak trap 1 of the design note warns of
+    assert np.allclose(without["lv"], [0.7, 0.7])
+
+
+def test_termination_inside_the_window():
+    # A -> T (terminal, reward 1) -> "A" after the end: not a revisit, rewards after it ignored.
+    out = targets("ATA", [1.0, 5.0], [0.0, 1.0], bootstrap=9.0)
+    assert out["ret"] == [1.0, 14.0]
+    assert out["last_index"][0] == 0
+    assert out["lv_mask"][0] and out["lv"][0] == 1.0
+
+
+def test_lv_margin_drops_late_last_visits():
+    out = targets("ABCD", [0, 0, 1], lv_margin=2)
+    assert out["lv_mask"] == [True, False, False]
+
+
+def test_discounted_returns_match_the_tabular_split():
+    rng = np.random.default_rng(0)
+    for gamma in (1.0, 0.9):
+        for _ in range(20):
+            T = int(rng.integers(2, 12))
+            labels = [int(x) for x in rng.integers(0, 3, T)]
+            rewards = rng.integers(0, 2, T).astype(float).tolist()
+            conts = [1.0] * (T - 1) + [0.0]  # the episode ends with the window
+            out = targets([*labels, 99], rewards, conts, bootstrap=5.0, discount=gamma)
+            ref = lvs_split(np.array(rewards), labels, gamma)
+            assert np.allclose(out["rv"], ref.rv)
+            assert np.allclose(out["lv"], ref.lv)
+            assert out["lv_mask"] == ref.last.tolist()
+
+
+def test_window_targets_rejects_bad_shapes():
+    with pytest.raises(ValueError, match="disagree"):
+        window_targets(
+            torch.zeros(3, 2),
+            torch.ones(3, 2),
+            torch.zeros(3, 3, 2, dtype=torch.bool),
+            torch.zeros(2),
+        )
+
+
+def test_revisit_off_makes_lvs_a_plain_q_critic():
+    logits = torch.randn(4, 1, 2, 3)
+    same = same_state(logits, "off")
+    reward = torch.tensor([[0.0], [0.0], [1.0]])
+    out = window_targets(reward, torch.ones(3, 1), same, torch.zeros(1))
+    assert out.rv.abs().max() == 0  # rv = 0 everywhere
+    assert out.lv_mask.all()
+    assert torch.equal(out.lv, out.ret)
+
+
+# -------------------------------------------------------------------- detection
+
+
+def one_hot_logits(codes, classes=4, scale=10.0):
+    """``(L, 1, S, K)`` logits peaked on the given codes ``(L, S)``."""
+    codes = torch.tensor(codes)
+    return (torch.nn.functional.one_hot(codes, classes).float() * scale)[:, None]
+
+
+def test_code_detector_exact_repeats_and_distinct_states():
+    logits = one_hot_logits([[0, 1, 2], [3, 3, 3], [0, 1, 2]])
+    same = same_state(logits, "code")[..., 0]
+    assert same[0, 2] and same[2, 0]
+    assert not same[0, 1] and not same[1, 2]
+    assert same.diagonal().all()
+
+
+def test_code_detector_near_repeats_need_a_threshold():
+    logits = one_hot_logits([[0, 1, 2, 3], [0, 1, 2, 0]])  # one group of four differs
+    assert not same_state(logits, "code", 0.0)[0, 1, 0]
+    assert same_state(logits, "code", 0.25)[0, 1, 0]
+    assert not same_state(logits, "code", 0.2)[0, 1, 0]
+
+
+def test_distance_detector():
+    base = torch.zeros(1, 1, 2, 4)
+    near = base.clone()
+    near[..., 0, 0] = 0.1  # a slightly different distribution
+    far = one_hot_logits([[1, 2]])
+    logits = torch.cat([base, near, far])
+    same = same_state(logits, "distance", 0.05)[..., 0]
+    assert same[0, 1] and not same[0, 2] and not same[1, 2]
+    assert same_state(logits, "distance", 0.0)[..., 0][0, 0]
+
+
+def test_oracle_detector_and_key_ids():
+    assert key_id((1, 2)) == key_id((1, 2)) != key_id((2, 1))
+    keys = torch.tensor([[key_id((0, 0))], [key_id((1, 0))], [key_id((0, 0))]])
+    same = same_state(None, "oracle", keys=keys)[..., 0]
+    assert same[0, 2] and not same[0, 1]
+    with pytest.raises(ValueError, match="revisit keys"):
+        same_state(None, "oracle")
+    with pytest.raises(ValueError, match="unknown revisit mode"):
+        same_state(torch.zeros(2, 1, 1, 2), "nearest")
+
+
+def test_precision_and_recall_counts():
+    actual = np.array([[1, 1, 0], [1, 1, 0], [0, 0, 1]], bool)  # one true pair (0, 1)
+    predicted = np.array([[1, 1, 1], [1, 1, 0], [1, 0, 1]], bool)  # (0, 1) and (0, 2)
+    counts = PairCounts()
+    counts.add(predicted, actual)
+    assert (counts.true_positive, counts.predicted, counts.actual) == (1, 2, 1)
+    assert counts.precision == 0.5 and counts.recall == 1.0
+    assert PairCounts().precision is None
+
+
+# ---------------------------------------------------------------------- critic
+
+
+def test_q_critic_starts_at_zero_and_learns_the_taken_action_only():
+    torch.manual_seed(0)
+    critic = QCritic(feat=8, actions=3, units=16, layers=1, bins=255)
+    feat = torch.randn(32, 8)
+    q_rv, q_lv = critic.q(feat)
+    assert q_rv.shape == q_lv.shape == (32, 3) and q_rv.abs().max() < 1e-6
+    action = torch.nn.functional.one_hot(torch.ones(32, dtype=torch.long), 3).float()
+    opt = torch.optim.Adam(critic.net.parameters(), 1e-2)
+    for _ in range(200):
+        loss = critic.loss(
+            feat,
+            action,
+            torch.full((32,), 0.5),
+            torch.full((32,), 2.0),
+            torch.ones(32, dtype=torch.bool),
+            slowreg=0.0,
+        ).mean()
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+    q_rv, q_lv = critic.q(feat)
+    assert abs(q_rv[:, 1].mean().item() - 0.5) < 0.1
+    assert abs(q_lv[:, 1].mean().item() - 2.0) < 0.2
+
+
+def test_q_critic_lv_mask_blocks_learning():
+    torch.manual_seed(0)
+    critic = QCritic(feat=4, actions=2, units=8, layers=1, bins=255)
+    feat = torch.randn(8, 4)
+    action = torch.nn.functional.one_hot(torch.zeros(8, dtype=torch.long), 2).float()
+    loss = critic.loss(
+        feat, action, torch.zeros(8), torch.ones(8), torch.zeros(8, dtype=torch.bool), 0.0
+    ).sum()
+    loss.backward()
+    lv_grads = [p.grad for p in critic.net["lv"].parameters()]
+    assert all(g is None or g.abs().max() == 0 for g in lv_grads)

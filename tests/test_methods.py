@@ -1,0 +1,133 @@
+"""The three Dreamer-family methods end to end at the tiny size, time-awareness's
+observation and terminal timeout, and the trap / revisit figures of evaluations."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+from test_train import TINY
+
+from dreamer_lvs.config import load_config
+from dreamer_lvs.envs import TimeAware, make_env
+from dreamer_lvs.logger import read_jsonl
+
+
+@pytest.fixture(autouse=True)
+def _home(tmp_path, monkeypatch):
+    monkeypatch.setenv("HOME", str(tmp_path / "home"))
+    monkeypatch.chdir(tmp_path)
+
+
+def train(run_cli, logdir, *extra):
+    code, out, err = run_cli(["train", "--env", "cliff", "--logdir", str(logdir), *TINY, *extra])
+    assert code == 0, err
+    return Path(out.strip().splitlines()[-1])
+
+
+@pytest.mark.parametrize(
+    "method,obs,extra",
+    [
+        ("lvs", "pixels", []),
+        ("lvs", "vector", ["--set", "lvs.revisit=off"]),
+        ("lvs", "vector", ["--set", "lvs.revisit=distance", "--set", "lvs.threshold=0.1"]),
+        ("ta", "pixels", []),
+        ("ta", "vector", []),
+    ],
+)
+def test_each_method_runs_end_to_end(run_cli, tmp_path, method, obs, extra):
+    run_dir = train(
+        run_cli, tmp_path / "logs", "--method", method, "--obs", obs, "--steps", "120", *extra
+    )
+    assert run_dir.name.startswith(f"cliff__{method}__0__")
+    results = json.loads((run_dir / "results.json").read_text())
+    assert results["method"] == method and results["completed"] and results["updates"] > 0
+    metrics = [m for m in read_jsonl(run_dir / "metrics.jsonl") if "loss/critic" in m]
+    assert metrics and all(np.isfinite(m["loss/critic"]) for m in metrics)
+    evals = read_jsonl(run_dir / "evals.jsonl")
+    assert evals
+    last = evals[-1]
+    assert 0.0 <= last["cycle_rate"] <= 1.0
+    assert last["revisit_pairs"] is not None
+    if method == "lvs":
+        assert isinstance(last["trap_states"], int)
+        assert len(last["start_q_rv"]) == len(last["start_q_lv"]) == 4
+        assert "q_lv" in metrics[-1] and "last_visit_fraction" in metrics[-1]
+        if "lvs.revisit=off" in extra:
+            assert metrics[-1]["last_visit_fraction"] == 1.0
+    else:
+        assert last["trap_states"] is None  # ta's policy depends on the time
+        assert isinstance(last["start_v"], float)
+
+
+def test_ta_appends_the_time_and_ends_at_the_horizon():
+    cfg = load_config(
+        overrides=["train.method=ta", "env.obs=pixels", "env.image_size=16", "env.horizon=4"]
+    )
+    env = make_env(cfg)
+    assert isinstance(env, TimeAware)
+    assert env.observation_space.shape == (16, 16, 4)
+    obs, _ = env.reset(seed=0)
+    assert obs.shape == (16, 16, 4) and (obs[..., 3] == 0).all()
+    env.unwrapped.state = (1, 1)  # far from the cliff: walk up against the wall
+    seen = []
+    for _ in range(4):
+        obs, _, terminated, truncated, _ = env.step(1)
+        seen.append(int(obs[0, 0, 3]))
+    assert seen == [64, 128, 191, 255] and truncated and not terminated
+    vec = make_env(load_config(overrides=["train.method=ta", "env.horizon=4"]))
+    obs, _ = vec.reset(seed=0)
+    assert obs.shape == (3,) and obs[-1] == 0.0
+    obs, *_ = vec.step(1)
+    assert obs[-1] == pytest.approx(0.25)
+    plain = make_env(load_config(overrides=["env.obs=pixels", "env.image_size=16"]))
+    assert plain.observation_space.shape == (16, 16, 3)
+
+
+def test_ta_records_timeouts_as_terminal_and_dreamer_does_not(run_cli, tmp_path):
+    flags = ["--obs", "vector", "--steps", "120", "--set", "env.horizon=10"]
+    for method, expect in (("ta", True), ("dreamer", False)):
+        run_dir = train(run_cli, tmp_path / method, "--method", method, *flags)
+        chunks = [np.load(p) for p in sorted((run_dir / "replay").glob("chunk-*.npz"))]
+        data = {
+            k: np.concatenate([c[k] for c in chunks]) for k in ("is_last", "reward", "is_terminal")
+        }
+        ends = data["is_terminal"][data["is_last"]]  # one per finished episode, in order
+        episodes = read_jsonl(run_dir / "episodes.jsonl")
+        assert len(ends) == len(episodes)
+        timeout = np.array([not e["terminated"] for e in episodes])
+        assert timeout.any(), "some tiny-run episode must hit the time limit"
+        assert (ends[timeout] == expect).all()
+        assert ends[~timeout].all()  # true ends are terminal for both
+
+
+def test_eval_json_reports_traps_and_cycles(run_cli, tmp_path):
+    run_dir = train(
+        run_cli, tmp_path / "logs", "--method", "lvs", "--obs", "vector", "--steps", "100"
+    )
+    code, out, err = run_cli(["eval", str(run_dir), "--episodes", "3", "--json"])
+    assert code == 0, err
+    result = json.loads(out)
+    assert isinstance(result["trap_states"], int) and result["trap_states"] >= 0
+    assert 0.0 <= result["cycle_rate"] <= 1.0
+    assert set(result["start_values"]) == {"q_rv", "q_lv"}
+
+
+def test_greedy_grid_policy_covers_every_state(tmp_path):
+    from dreamer_lvs.evaluation import greedy_grid_policy
+    from dreamer_lvs.trainer import build_agent
+
+    cfg = load_config(
+        [Path(__file__).parents[1] / "configs" / "size" / "tiny.yaml"],
+        ["env.obs=pixels", "env.image_size=16", "train.method=lvs"],
+    )
+    torch.manual_seed(0)
+    env = make_env(cfg)
+    agent = build_agent(cfg, env, torch.device("cpu"))
+    policy = greedy_grid_policy(agent, env)
+    model = env.unwrapped.model()
+    assert policy.shape == (model.num_states,)
+    assert set(policy.tolist()) <= {0, 1, 2, 3}
