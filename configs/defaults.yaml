@@ -52,7 +52,8 @@ behavior:
   clip: 100.0             # Actor and critic gradient norm clip.
 
 lvs:
-  revisit: code           # Same-state test: code (latent argmax codes), distance (latent total variation), off.
+  revisit: code           # Same-state test: code (latent codes), distance (latent TV), oracle (needs source replay), off.
+  source: imagination     # Critic targets from imagined windows, or from replayed real windows (replay).
   threshold: 0.0          # code: largest fraction of differing groups; distance: largest mean TV distance.
   horizon: 0              # Imagination horizon of LVS; 0 = behavior.horizon.
   starts: 512             # Imagination start states per update (of B * T = 1024); 0 = all.

@@ -149,7 +149,12 @@ class Agent(nn.Module):
         start = {k: v.detach().flatten(0, 1) for k, v in post.items()}  # (N, ...)
         start_cont = 1.0 - batch["is_terminal"].flatten().float()  # (N,)
         with self.autocast():
-            ac_losses, ac_metrics = self.behavior.loss(self.wm, start, start_cont)
+            if getattr(self.behavior, "uses_replay", False):
+                ac_losses, ac_metrics = self.behavior.loss(
+                    self.wm, start, start_cont, batch=batch, post=post
+                )
+            else:
+                ac_losses, ac_metrics = self.behavior.loss(self.wm, start, start_cont)
         ok &= self._step("actor", ac_losses["actor"], self.behavior.actor.parameters())
         ok &= self._step("critic", ac_losses["critic"], self.behavior.critic.net.parameters())
         if ok:

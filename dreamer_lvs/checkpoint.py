@@ -22,7 +22,7 @@ VERSION = 1
 FILENAME = "checkpoint.pt"
 
 # Config sections that must agree between a checkpoint and a resumed run.
-COMPATIBLE_SECTIONS = ("env", "model", "behavior")
+COMPATIBLE_SECTIONS = ("env", "model", "behavior", "lvs")
 COMPATIBLE_TRAIN_KEYS = ("method", "batch", "length", "capacity", "chunk")
 
 
@@ -76,6 +76,8 @@ def incompatibilities(saved: dict[str, Any], current: dict[str, Any]) -> list[st
     """Dotted keys whose values differ between a checkpoint's config and a resumed one."""
     diffs = []
     for section in COMPATIBLE_SECTIONS:
+        if section == "lvs" and section not in saved:
+            continue  # checkpoints from before LVS (only method dreamer existed)
         a, b = saved.get(section, {}), current.get(section, {})
         for key in sorted(set(a) | set(b)):
             if a.get(key) != b.get(key):

@@ -177,8 +177,13 @@ class LVSConfig:
     revisit: str = _opt(
         "code",
         "Same-state test: code (latent argmax codes), distance (latent total variation), "
-        "or off (no revisits: a plain Q critic). oracle (simulator keys) is measured at "
-        "evaluations only.",
+        "oracle (the world's info['revisit_key']; needs lvs.source=replay) or off (no "
+        "revisits: a plain Q critic).",
+    )
+    source: str = _opt(
+        "imagination",
+        "Where the critic's targets come from: imagination (imagined windows) or replay "
+        "(replayed real windows, the paper's Algorithm 1 with bootstraps at window ends).",
     )
     threshold: float = _opt(
         0.0,
@@ -200,9 +205,21 @@ class LVSConfig:
 
     def __post_init__(self):
         _require(
-            self.revisit in ("code", "distance", "off"),
+            self.revisit in ("code", "distance", "oracle", "off"),
             "lvs.revisit",
-            "must be code, distance or off (oracle keys exist on real episodes only)",
+            "must be code, distance, oracle or off",
+            self.revisit,
+        )
+        _require(
+            self.source in ("imagination", "replay"),
+            "lvs.source",
+            "must be imagination or replay",
+            self.source,
+        )
+        _require(
+            self.revisit != "oracle" or self.source == "replay",
+            "lvs.revisit",
+            "oracle keys exist on real steps only: set lvs.source=replay",
             self.revisit,
         )
         _require(0 <= self.threshold <= 1, "lvs.threshold", "must lie in [0, 1]", self.threshold)

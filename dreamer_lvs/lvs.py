@@ -112,6 +112,84 @@ def window_targets(
     return WindowTargets(ret=ret, rv=rv, lv=lv, lv_mask=lv_mask, last_index=last_index)
 
 
+class ReplayTargets(NamedTuple):
+    """LVS targets of replayed real windows (``lvs.source=replay``).
+
+    Attributes:
+        ret, rv, lv: ``(B, T - 1)`` targets of the actions taken in ``s_0 .. s_{T-2}``.
+        lv_mask: ``(B, T - 1)`` bool, steps that train ``Q_lv``.
+        trained: ``(B, T - 1)`` bool, steps with a real transition (trains ``Q_rv``).
+        last_index: ``(B, T - 1)`` int, ``t_lv(t)``.
+    """
+
+    ret: torch.Tensor
+    rv: torch.Tensor
+    lv: torch.Tensor
+    lv_mask: torch.Tensor
+    trained: torch.Tensor
+    last_index: torch.Tensor
+
+
+def replay_targets(
+    reward: torch.Tensor,
+    terminal: torch.Tensor,
+    first: torch.Tensor,
+    same: torch.Tensor,
+    value: torch.Tensor,
+    discount: float = 1.0,
+    lv_margin: int = 0,
+) -> ReplayTargets:
+    """The paper's Algorithm 1 on replayed windows of real steps, bootstrapped at ends.
+
+    Step t holds ``s_t``; the action taken in it led to step t + 1, whose ``reward`` and
+    ``terminal`` flag belong to that transition. A window may hold several episodes
+    (``first`` marks their starts); a step whose successor starts a new episode is the
+    final state of its episode. Returns run backwards:
+    ``G_t = r_{t+1} + discount (1 - terminal_{t+1}) G_{t+1}`` while the episode goes on;
+    at the last step of the window and at a final state ``G_t = V(s_t)`` (0 if terminal).
+    ``t_lv(t)`` is the last step ``i > t`` of the same episode in the window with
+    ``same[t, i]`` (a final or window-end state counts), else t. Then
+    ``rv(t) = G_t - G_{t_lv(t)}`` and ``lv(t) = G_t`` at last visits.
+
+    Args:
+        reward, terminal, first: ``(B, T)`` from the replay (``terminal``, ``first`` bool).
+        same: ``(T, T, B)`` bool, the revisit decisions of the window's states.
+        value: ``(B, T)`` bootstrap values ``V(s_t)``.
+        discount: gamma.
+        lv_margin: steps ``t >= T - 1 - lv_margin`` do not train ``Q_lv``.
+
+    Returns:
+        :class:`ReplayTargets`.
+    """
+    B, T = reward.shape
+    if terminal.shape != (B, T) or first.shape != (B, T) or same.shape != (T, T, B):
+        raise ValueError(
+            f"replay_targets: reward {tuple(reward.shape)}, terminal {tuple(terminal.shape)}, "
+            f"first {tuple(first.shape)}, same {tuple(same.shape)} disagree"
+        )
+    moves = ~first[:, 1:]  # (B, T-1): a real transition s_t -> s_{t+1}
+    cont = 1.0 - terminal.float()
+    end_value = torch.where(terminal, torch.zeros_like(value), value)  # (B, T)
+    rets = [end_value[:, -1]]
+    for t in range(T - 2, -1, -1):
+        step = reward[:, t + 1] + discount * cont[:, t + 1] * rets[-1]
+        rets.append(torch.where(moves[:, t], step, end_value[:, t]))
+    full = torch.stack(rets[::-1], 1)  # (B, T)
+    episode = first.long().cumsum(1)  # (B, T)
+    time = torch.arange(T, device=reward.device)
+    later = time[None, :] > time[:, None]  # (T, T)
+    revisit = same.permute(2, 0, 1) & later[None] & (episode[:, :, None] == episode[:, None, :])
+    index = torch.where(revisit, time[None, None, :], -1).amax(-1)  # (B, T)
+    own = time[None, :].expand(B, T)
+    last_index = torch.where(index >= 0, index, own)
+    at_last = full.gather(1, last_index)
+    rv = full - at_last
+    last = (last_index == own)[:, :-1] & moves & (own[:, :-1] < T - 1 - lv_margin)
+    ret = full[:, :-1]
+    lv = torch.where(last, ret, torch.zeros_like(ret))
+    return ReplayTargets(ret, rv[:, :-1], lv, last, moves, last_index[:, :-1])
+
+
 class LVSBehavior(nn.Module):
     """Dreamer's actor with LVS's dual critic, trained in imagination.
 
@@ -157,8 +235,18 @@ class LVSBehavior(nn.Module):
         weight = torch.cumprod(torch.cat([start_cont[None], disc[:-1]], 0), 0)  # (H, N)
         return feat, action, reward, cont, weight.detach(), states["logits"]
 
-    def loss(self, wm, start: State, start_cont: torch.Tensor):
-        """Actor and critic losses of one imagination batch (see :func:`window_targets`)."""
+    uses_replay = True  # loss() also takes the replayed batch and its posterior
+
+    def loss(self, wm, start: State, start_cont: torch.Tensor, batch=None, post=None):
+        """Actor and critic losses of one update.
+
+        ``lvs.source=imagination``: both from imagined windows (:func:`window_targets`).
+        ``lvs.source=replay``: the critic from the replayed real windows
+        (:func:`replay_targets`, revisits from ``lvs.revisit``, e.g. the oracle keys), the
+        actor from imagination on the critic's ``Q``.
+        """
+        if self.lvs.source == "replay":
+            return self._replay_loss(wm, start, start_cont, batch, post)
         feat, action, reward, cont, weight, logits = self.imagine(wm, start, start_cont)
         lv = self.lvs
         hidden = self.critic.hidden(feat[:-1])  # torso of s_0 .. s_{H-1}, with gradients
@@ -198,6 +286,65 @@ class LVSBehavior(nn.Module):
             "q_rv": q_rv[:-1].gather(-1, taken).mean().detach(),
             "q_lv": q_lv[:-1].gather(-1, taken).mean().detach(),
             "last_visit_fraction": tg.lv_mask.float().mean().detach(),
+            "actor_entropy": entropy.mean().detach(),
+            "return_scale": scale.detach(),
+        }
+        return {"actor": actor, "critic": critic}, metrics
+
+    def _replay_loss(self, wm, start, start_cont, batch, post):
+        lv = self.lvs
+        feat = wm.rssm.feature(post).detach()  # (B, T, F) posterior features
+        B, T = feat.shape[:2]
+        hidden = self.critic.hidden(feat[:, :-1])  # states that took an action in the window
+        with torch.no_grad():
+            if lv.revisit == "oracle":
+                if "revisit" not in batch:
+                    raise ValueError("lvs.revisit=oracle needs a world with info['revisit_key']")
+                same = same_state(None, "oracle", keys=batch["revisit"].T)  # (T, T, B)
+            else:
+                logits = post["logits"].transpose(0, 1)  # (T, B, S, K)
+                same = same_state(logits, lv.revisit, lv.threshold, unimix=self.unimix)
+            last_hidden = self.critic.hidden(feat[:, -1:])
+            both = {p: torch.cat([hidden[p].detach(), last_hidden[p]], 1) for p in hidden}
+            q_rv, q_lv = self.critic.q_from_hidden(both)  # (B, T, A)
+            probs = self.actor.dist(feat).probs  # (B, T, A)
+            value = (probs * (q_rv + q_lv)).sum(-1)  # (B, T)
+            tg = replay_targets(
+                batch["reward"].float(),
+                batch["is_terminal"].bool(),
+                batch["is_first"].bool(),
+                same,
+                value,
+                self.cfg.discount,
+                lv.lv_margin,
+            )
+        action = batch["action"][:, 1:]  # (B, T-1): the action taken in s_t
+        critic_loss = self.critic.loss(
+            feat[:, :-1], action, tg.rv, tg.lv, tg.lv_mask, self.cfg.slowreg, hidden=hidden
+        )
+        critic = (tg.trained.float() * critic_loss).sum() / tg.trained.sum().clamp(min=1)
+        scale = self.retnorm.update(tg.ret[tg.trained] if tg.trained.any() else tg.ret)
+        # The actor in imagination, on the critic's Q (no targets needed there).
+        ifeat, _, reward, _, weight, _ = self.imagine(wm, start, start_cont)
+        with torch.no_grad():
+            q_rv_i, q_lv_i = self.critic.q(ifeat[:-1])
+            q = q_rv_i + q_lv_i  # (H, N, A)
+        dist = self.actor.dist(ifeat[:-1])
+        entropy = dist.entropy()
+        value_i = (dist.probs.detach() * q).sum(-1, keepdim=True)
+        objective = (dist.probs * ((q - value_i) / scale)).sum(-1)
+        actor = -(weight * (objective + self.cfg.entropy * entropy)).mean()
+        taken = action.argmax(-1, keepdim=True)
+        trained = tg.trained.float()
+        metrics = {
+            "imag_return": tg.ret.mean().detach(),
+            "imag_reward": ((weight * reward).sum() / weight.sum().clamp(min=1e-6)).detach(),
+            "value": value.mean().detach(),
+            "q_rv": (q_rv[:, :-1].gather(-1, taken).squeeze(-1) * trained).sum()
+            / trained.sum().clamp(min=1),
+            "q_lv": (q_lv[:, :-1].gather(-1, taken).squeeze(-1) * trained).sum()
+            / trained.sum().clamp(min=1),
+            "last_visit_fraction": tg.lv_mask.float().sum() / trained.sum().clamp(min=1),
             "actor_entropy": entropy.mean().detach(),
             "return_scale": scale.detach(),
         }

@@ -32,6 +32,7 @@ from dreamer_lvs.evaluation import evaluate
 from dreamer_lvs.io import atomic_write_json
 from dreamer_lvs.logger import RunLogger, read_jsonl
 from dreamer_lvs.replay import Replay
+from dreamer_lvs.revisit import key_id
 from dreamer_lvs.world_model import ObsSpec
 
 EVAL_SEED_BASE = 1_000_000
@@ -108,6 +109,7 @@ class Trainer:
         self.env = make_env(cfg)
         self.eval_env = make_env(cfg)
         self.spec = ObsSpec.from_space(self.env.observation_space)
+        self.record_keys = cfg.train.method == "lvs" and cfg.lvs.revisit == "oracle"
         self.agent = build_agent(cfg, self.env, self.device)
         t = cfg.train
         self.replay = Replay(t.capacity, t.length, cfg.seed + 1, self.dir / "replay", t.chunk)
@@ -170,8 +172,18 @@ class Trainer:
 
     # ------------------------------------------------------------------ loop
 
-    def _record(self, obs, action, reward, first, last, terminal) -> dict[str, np.ndarray]:
+    def _record(
+        self, obs, action, reward, first, last, terminal, info=None
+    ) -> dict[str, np.ndarray]:
         step = dict(self.spec.split(obs))
+        if self.record_keys:  # oracle revisit keys for LVS targets on replayed windows
+            key = (info or {}).get("revisit_key")
+            if key is None:
+                raise ValueError(
+                    f"lvs.revisit=oracle needs info['revisit_key'], which {self.cfg.env.name} "
+                    "does not provide"
+                )
+            step["revisit"] = np.int64(key_id(key))
         step["action"] = action
         step["reward"] = np.float32(reward)
         step["is_first"] = np.bool_(first)
@@ -225,9 +237,9 @@ class Trainer:
 
     def _reset(self) -> None:
         """Start a training episode: record its first step and reset the acting state."""
-        obs, _ = self.env.reset(seed=self.cfg.seed + self.counters.episodes)
+        obs, info = self.env.reset(seed=self.cfg.seed + self.counters.episodes)
         self.obs = obs
-        self.step = self._record(obs, self.zero_action, 0.0, True, False, False)
+        self.step = self._record(obs, self.zero_action, 0.0, True, False, False, info)
         self.carry = self.agent.initial_carry()
         self.fresh = True  # the next actor call starts from the initial model state
         self.episode_return, self.episode_length = 0.0, 0
@@ -250,7 +262,7 @@ class Trainer:
             )
             model_action = model_action[0].cpu().numpy()
             self.fresh = False
-        self.obs, reward, terminated, truncated, _ = self.env.step(action)
+        self.obs, reward, terminated, truncated, info = self.env.step(action)
         c.env_steps += 1
         self.episode_return += float(reward)
         self.episode_length += 1
@@ -258,7 +270,7 @@ class Trainer:
         # A timeout is a truncation (the continue head learns true ends only), except for
         # ta, whose observation holds the time: there the timeout is a real termination.
         terminal = terminated or (truncated and self.cfg.train.method == "ta")
-        self.step = self._record(self.obs, model_action, reward, False, done, terminal)
+        self.step = self._record(self.obs, model_action, reward, False, done, terminal, info)
         if done:
             self.replay.add(self.step)
             c.episodes += 1

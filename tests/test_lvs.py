@@ -220,3 +220,51 @@ def test_q_critic_lv_mask_blocks_learning():
     loss.backward()
     lv_grads = [p.grad for p in critic.net["lv"].parameters()]
     assert all(g is None or g.abs().max() == 0 for g in lv_grads)
+
+
+# ------------------------------------------------------------- replayed windows
+
+
+def replay(labels, rewards, terminal, first, value):
+    """replay_targets for one replayed window (B = 1) given state labels per step."""
+    from dreamer_lvs.lvs import replay_targets
+
+    ids = torch.tensor([hash(s) for s in labels])[:, None]
+    out = replay_targets(
+        torch.tensor([rewards], dtype=torch.float64),
+        torch.tensor([terminal]),
+        torch.tensor([first]),
+        same_state(None, "oracle", keys=ids),
+        torch.tensor([value], dtype=torch.float64),
+    )
+    return {k: v[0].tolist() for k, v in out._asdict().items()}
+
+
+def test_replay_targets_loop_then_goal_then_a_new_episode():
+    # Episode 1: A B A G(terminal, +1 on arrival); episode 2 starts: A B (window end, V=0.5).
+    out = replay(
+        "ABAGAB",
+        [0, 0, 0, 1, 0, 0],
+        [False, False, False, True, False, False],
+        [True, False, False, False, True, False],
+        [9, 9, 9, 9, 9, 0.5],
+    )
+    # G: s0..s2 -> 1 (goal), s3 terminal end -> 0, s4 -> V(s5) = 0.5
+    assert out["ret"] == [1, 1, 1, 0, 0.5]
+    assert out["trained"] == [True, True, True, False, True]
+    assert out["last_index"][:3] == [2, 1, 2]  # the A of episode 2 is not a revisit
+    assert out["rv"][:3] == [0, 0, 0]
+    assert out["lv_mask"] == [False, True, True, False, True]
+    assert out["lv"] == [0, 1, 1, 0, 0.5]
+
+
+def test_replay_targets_loop_cut_by_the_window_end_and_timeouts():
+    # A B A, window ends at the second A (bootstrap V = 0.7): t=0 is not a last visit.
+    out = replay("ABA", [0, 0, 0], [False] * 3, [True, False, False], [0.1, 0.2, 0.7])
+    assert out["ret"] == [0.7, 0.7]
+    assert out["last_index"] == [2, 1]
+    assert out["lv_mask"] == [False, True]
+    # A timeout inside the window (the next step starts a new episode): bootstrap V(s_1).
+    out = replay("ABCD", [0, 0, 0, 0], [False] * 4, [True, False, True, False], [0, 0.3, 0, 0.6])
+    assert out["ret"][:2] == [0.3, 0.3]
+    assert out["trained"] == [True, False, True]

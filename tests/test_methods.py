@@ -34,6 +34,8 @@ def train(run_cli, logdir, *extra):
         ("lvs", "pixels", []),
         ("lvs", "vector", ["--set", "lvs.revisit=off"]),
         ("lvs", "vector", ["--set", "lvs.revisit=distance", "--set", "lvs.threshold=0.1"]),
+        ("lvs", "pixels", ["--set", "lvs.source=replay", "--set", "lvs.revisit=oracle"]),
+        ("lvs", "vector", ["--set", "lvs.source=replay"]),
         ("ta", "pixels", []),
         ("ta", "vector", []),
     ],
@@ -131,3 +133,21 @@ def test_greedy_grid_policy_covers_every_state(tmp_path):
     model = env.unwrapped.model()
     assert policy.shape == (model.num_states,)
     assert set(policy.tolist()) <= {0, 1, 2, 3}
+
+
+def test_oracle_revisits_need_replayed_windows(run_cli, tmp_path):
+    code, _, err = run_cli(
+        ["train", "--env", "cliff", "--method", "lvs", "--logdir", str(tmp_path / "logs"),
+         *TINY, "--set", "lvs.revisit=oracle"]
+    )  # fmt: skip
+    assert code == 2 and "lvs.source=replay" in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "logs").exists()
+
+
+def test_oracle_run_stores_revisit_keys_in_replay(run_cli, tmp_path):
+    run_dir = train(
+        run_cli, tmp_path / "logs", "--method", "lvs", "--obs", "vector", "--steps", "80",
+        "--set", "lvs.source=replay", "--set", "lvs.revisit=oracle",
+    )  # fmt: skip
+    chunk = np.load(sorted((run_dir / "replay").glob("chunk-*.npz"))[0])
+    assert chunk["revisit"].dtype == np.int64 and len(np.unique(chunk["revisit"])) > 1
