@@ -9,23 +9,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
-from test_train import TINY
+from test_train import TINY, _home  # noqa: F401 (autouse fixture)
+from test_train import train as train_run
 
 from dreamer_lvs.config import load_config
 from dreamer_lvs.envs import TimeAware, make_env
 from dreamer_lvs.logger import read_jsonl
 
 
-@pytest.fixture(autouse=True)
-def _home(tmp_path, monkeypatch):
-    monkeypatch.setenv("HOME", str(tmp_path / "home"))
-    monkeypatch.chdir(tmp_path)
-
-
 def train(run_cli, logdir, *extra):
-    code, out, err = run_cli(["train", "--env", "cliff", "--logdir", str(logdir), *TINY, *extra])
-    assert code == 0, err
-    return Path(out.strip().splitlines()[-1])
+    return train_run(run_cli, logdir, *extra)[0]
 
 
 @pytest.mark.parametrize(
