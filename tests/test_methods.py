@@ -144,3 +144,20 @@ def test_oracle_run_stores_revisit_keys_in_replay(run_cli, tmp_path):
     )  # fmt: skip
     chunk = np.load(sorted((run_dir / "replay").glob("chunk-*.npz"))[0])
     assert chunk["revisit"].dtype == np.int64 and len(np.unique(chunk["revisit"])) > 1
+
+
+def test_revisit_detector_benchmark_scores_every_setting(run_cli, tmp_path):
+    from benchmarks.revisit_detector import SETTINGS, score
+
+    run_dir = train(
+        run_cli, tmp_path / "logs", "--method", "lvs", "--obs", "pixels", "--steps", "60"
+    )
+    rows = score(run_dir, sampled=1, greedy=1)
+    assert [(r["mode"], r["threshold"]) for r in rows] == SETTINGS
+    for r in rows:
+        assert r["true_pairs"] >= 0 and r["predicted_pairs"] >= 0
+        for key in ("precision", "recall"):
+            assert r[key] is None or 0.0 <= r[key] <= 1.0
+    # a looser threshold never predicts fewer pairs
+    codes = [r["predicted_pairs"] for r in rows if r["mode"] == "code"]
+    assert codes == sorted(codes)
