@@ -268,11 +268,7 @@ class LVSBehavior(nn.Module):
                 lv.lv_margin,
             )
         scale = self.retnorm.update(tg.ret)
-        dist = self.actor.dist(feat[:-1])
-        entropy = dist.entropy()  # (H, N)
-        adv = ((q[:-1] - value[:-1, :, None]) / scale).detach()  # (H, N, A)
-        objective = (dist.probs * adv).sum(-1)  # (H, N): all-action policy gradient
-        actor = -(weight * (objective + self.cfg.entropy * entropy)).mean()
+        actor, entropy = self._actor_loss(feat[:-1], q[:-1], scale, weight)
         critic_loss = self.critic.loss(
             feat[:-1], action, tg.rv, tg.lv, tg.lv_mask, self.cfg.slowreg, hidden=hidden
         )
@@ -290,6 +286,16 @@ class LVSBehavior(nn.Module):
             "return_scale": scale.detach(),
         }
         return {"actor": actor, "critic": critic}, metrics
+
+    def _actor_loss(self, feat, q, scale, weight):
+        """All-action policy gradient on ``Q`` ``(H, N, A)`` at states ``feat`` ``(H, N, F)``,
+        normalised by ``scale``, plus the entropy bonus; returns (loss, entropy ``(H, N)``)."""
+        dist = self.actor.dist(feat)
+        entropy = dist.entropy()  # (H, N)
+        value = (dist.probs.detach() * q).sum(-1, keepdim=True)  # (H, N, 1)
+        adv = ((q - value) / scale).detach()  # (H, N, A)
+        objective = (dist.probs * adv).sum(-1)  # (H, N)
+        return -(weight * (objective + self.cfg.entropy * entropy)).mean(), entropy
 
     def _replay_loss(self, wm, start, start_cont, batch, post):
         lv = self.lvs
@@ -329,11 +335,7 @@ class LVSBehavior(nn.Module):
         with torch.no_grad():
             q_rv_i, q_lv_i = self.critic.q(ifeat[:-1])
             q = q_rv_i + q_lv_i  # (H, N, A)
-        dist = self.actor.dist(ifeat[:-1])
-        entropy = dist.entropy()
-        value_i = (dist.probs.detach() * q).sum(-1, keepdim=True)
-        objective = (dist.probs * ((q - value_i) / scale)).sum(-1)
-        actor = -(weight * (objective + self.cfg.entropy * entropy)).mean()
+        actor, entropy = self._actor_loss(ifeat[:-1], q, scale, weight)
         taken = action.argmax(-1, keepdim=True)
         trained = tg.trained.float()
         metrics = {

@@ -342,8 +342,6 @@ class Trainer:
         if "q_rv" in values:
             q = np.add(values["q_rv"], values["q_lv"])
             record["start_q_max"] = float(q.max())
-        if "v" in values:
-            record["start_v"] = float(values["v"])
         self.logger.write("evals", record, step=c.env_steps)
 
     def _log_metrics(self, last):
