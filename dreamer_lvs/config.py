@@ -202,6 +202,11 @@ class LVSConfig:
     lv_margin: int = _opt(
         0, "Do not train Q_lv from last visits in the final N steps of a window (0: train all)."
     )
+    explore: float = _opt(
+        0.3,
+        "Probability of a uniformly random action in the behaviour policy, in imagination and "
+        "when acting in training (the paper's exploration rate); 0 = the actor alone.",
+    )
 
     def __post_init__(self):
         _require(
@@ -210,6 +215,7 @@ class LVSConfig:
             "must be code, distance, oracle or off",
             self.revisit,
         )
+        _require(0 <= self.explore <= 1, "lvs.explore", "must lie in [0, 1]", self.explore)
         _require(
             self.source in ("imagination", "replay"),
             "lvs.source",

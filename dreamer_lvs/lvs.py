@@ -226,8 +226,7 @@ class LVSBehavior(nn.Module):
             start = {k: v[pick] for k, v in start.items()}
             start_cont = start_cont[pick]
         with torch.no_grad():
-            policy = lambda f: self.actor.sample(f)  # noqa: E731
-            states, action = wm.rssm.imagine(policy, start, self.horizon)
+            states, action = wm.rssm.imagine(self.policy, start, self.horizon)
             feat = wm.rssm.feature(states)  # (H+1, N, F)
             reward = wm.reward(feat[1:])  # (H, N)
             cont = wm.cont(feat[1:], mode=self.cfg.cont_mode)  # (H, N)
@@ -256,8 +255,7 @@ class LVSBehavior(nn.Module):
             both = {p: torch.cat([hidden[p].detach(), last_hidden[p]], 0) for p in hidden}
             q_rv, q_lv = self.critic.q_from_hidden(both)  # (H+1, N, A) each
             q = q_rv + q_lv
-            probs = self.actor.dist(feat).probs  # (H+1, N, A)
-            value = (probs * q).sum(-1)  # (H+1, N)
+            value = (self.behaviour_probs(feat) * q).sum(-1)  # (H+1, N)
             tg = window_targets(
                 reward.float(),
                 cont.float(),
@@ -313,8 +311,7 @@ class LVSBehavior(nn.Module):
             last_hidden = self.critic.hidden(feat[:, -1:])
             both = {p: torch.cat([hidden[p].detach(), last_hidden[p]], 1) for p in hidden}
             q_rv, q_lv = self.critic.q_from_hidden(both)  # (B, T, A)
-            probs = self.actor.dist(feat).probs  # (B, T, A)
-            value = (probs * (q_rv + q_lv)).sum(-1)  # (B, T)
+            value = (self.behaviour_probs(feat) * (q_rv + q_lv)).sum(-1)  # (B, T)
             tg = replay_targets(
                 batch["reward"].float(),
                 batch["is_terminal"].bool(),
@@ -352,9 +349,22 @@ class LVSBehavior(nn.Module):
         }
         return {"actor": actor, "critic": critic}, metrics
 
+    def behaviour_probs(self, feat: torch.Tensor) -> torch.Tensor:
+        """``(..., A)`` action probabilities of the behaviour policy: the actor mixed with
+        ``lvs.explore`` of uniform (the paper's exploration rate), so that every action's
+        ``Q`` keeps being trained. The critic learns this policy's values."""
+        probs = self.actor.dist(feat).probs
+        eps = self.lvs.explore
+        return (1 - eps) * probs + eps / probs.shape[-1]
+
     def policy(self, feat: torch.Tensor, greedy: bool = False) -> torch.Tensor:
-        """Actions ``(N, A)`` for model features ``(N, F)``."""
-        return self.actor.sample(feat, greedy)
+        """Actions ``(N, A)`` for model features ``(N, F)``: greedy, or sampled from the
+        behaviour policy (imagination and training episodes)."""
+        if greedy or not self.lvs.explore:
+            return self.actor.sample(feat, greedy)
+        probs = self.behaviour_probs(feat)
+        index = torch.distributions.Categorical(probs=probs).sample()
+        return torch.nn.functional.one_hot(index, probs.shape[-1]).float()
 
     def values(self, feat: torch.Tensor) -> dict[str, torch.Tensor]:
         """``{"q_rv", "q_lv"}`` ``(N, A)`` for logging at chosen states."""
