@@ -481,6 +481,76 @@ def cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+# -- compare / report --------------------------------------------------------------------
+def cmd_compare(args: argparse.Namespace) -> int:
+    from dreamer_lvs import compare, report
+
+    if args.tabular:
+        for flag in ("steps", "size", "obs", "device"):
+            if getattr(args, flag) is not None:
+                raise UsageError(f"--{flag} does not apply to --tabular (use --episodes)")
+    elif args.episodes is not None:
+        raise UsageError("--episodes applies to --tabular only (use --steps)")
+    if args.backend == "ray" and not compare.ray_available():
+        raise UsageError('--backend ray needs Ray: pip install "dreamer-lvs[ray]"')
+    if args.address is not None and args.backend != "ray":
+        raise UsageError("--address needs --backend ray")
+    jobs_count = args.jobs or os.cpu_count() or 1
+    threads = args.threads or (
+        max(1, (os.cpu_count() or 1) // jobs_count) if args.backend == "local" else 1
+    )
+    plan = compare.Plan(
+        envs=split_list(args.env),
+        methods=split_list(args.methods) if args.methods else None,
+        seeds=args.seeds,
+        first_seed=args.first_seed,
+        gammas=list(dict.fromkeys(args.gammas)) if args.gammas else None,
+        tabular=args.tabular,
+        size=args.size or "small",
+        obs=args.obs or "pixels",
+        steps=args.steps,
+        episodes=args.episodes,
+        device=args.device,
+        threads=threads,
+        config_files=args.config,
+        overrides=args.set,
+    )
+    jobs = compare.build_jobs(plan, args.out)
+    cuda = (args.device or "").startswith("cuda")
+    summary = compare.compare(
+        jobs,
+        args.out,
+        backend=args.backend,
+        workers=jobs_count,
+        address=args.address,
+        cpus_per_run=threads,
+        gpus_per_run=args.gpu_fraction if cuda else 0.0,
+        progress_every=args.progress_every,
+        quiet=args.quiet,
+        options={k: v for k, v in vars(args).items() if k != "func"},
+    )
+    path = report.write_report(args.out)
+    table = json.loads((path.parent / "report.json").read_text(encoding="utf-8"))
+    print("\n".join(report.markdown_table(table)))
+    print(
+        f"{len(jobs)} runs: {len(summary['skipped'])} already finished, {len(summary['done'])} "
+        f"done, {len(summary['interrupted'])} interrupted, {len(summary['failed'])} failed; "
+        f"{summary['wall_s']:.0f} s"
+    )
+    print(path)
+    return 1 if summary["failed"] else 0
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    from dreamer_lvs import report
+
+    if not Path(args.dir).is_dir():
+        raise UsageError(f"'{args.dir}' is not a folder")
+    path = report.write_report(args.dir)
+    print(path)
+    return 0
+
+
 def config_keys_help() -> str:
     """The config keys, their types, defaults and help, for ``--help`` epilogs."""
     lines = ["config keys (--set KEY=VALUE):"]
@@ -645,6 +715,88 @@ def build_parser() -> Parser:
     ev.add_argument("--device", default=None, help="auto, cpu, cuda (default: the run's)")
     ev.add_argument("--json", action="store_true", help="print one JSON object")
     ev.set_defaults(func=cmd_eval)
+
+    cmp = sub.add_parser(
+        "compare",
+        help="multi-seed Dreamer vs TA vs LVS (or tabular) comparison, local or on Ray",
+        description="Every (world, method, gamma, seed) is its own run folder "
+        "DIR/{world}/{method}/gamma{g}/seed{s}; finished runs are skipped, interrupted ones "
+        "resumed from their checkpoints; the report (report.md, report.json, figures) is "
+        "written into DIR at the end. Exit code 1 when a run failed after its retry.",
+        epilog=config_keys_help(),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    cmp.add_argument("--env", nargs="+", default=["cliff"], help="worlds (default cliff)")
+    cmp.add_argument(
+        "--methods",
+        "--method",
+        nargs="+",
+        default=None,
+        help="methods, space- or comma-separated (default dreamer ta lvs; --tabular: mc ta lvs)",
+    )
+    cmp.add_argument("--seeds", type=positive_int, default=10, help="seeds per method (10)")
+    cmp.add_argument("--first-seed", type=non_negative_int, default=0, help="first seed (0)")
+    cmp.add_argument(
+        "--gammas",
+        "--gamma",
+        nargs="+",
+        type=gamma_value,
+        default=None,
+        help="discounts in (0, 1]; several give the sweep (default: the config's, 1.0)",
+    )
+    cmp.add_argument("--tabular", action="store_true", help="compare the tabular methods")
+    cmp.add_argument("--size", default=None, help="size preset (small)")
+    cmp.add_argument("--obs", choices=("pixels", "vector"), default=None, help="(pixels)")
+    cmp.add_argument("--steps", type=positive_int, default=None, help="env steps per run")
+    cmp.add_argument(
+        "--episodes", type=positive_int, default=None, help="--tabular: episodes per seed"
+    )
+    cmp.add_argument("--out", default="logs/compare", help="comparison folder DIR")
+    cmp.add_argument("--backend", choices=("local", "ray"), default="local", help="(local)")
+    cmp.add_argument(
+        "--jobs",
+        type=positive_int,
+        default=None,
+        help="local: parallel processes; ray without --address: CPUs of the local Ray "
+        "(default: the core count)",
+    )
+    cmp.add_argument(
+        "--threads",
+        type=positive_int,
+        default=None,
+        help="torch threads (and Ray CPUs) per run (local: cores / jobs; ray: 1)",
+    )
+    cmp.add_argument("--device", default=None, help="auto (default), cpu, cuda")
+    cmp.add_argument("--address", default=None, help="Ray cluster address (e.g. auto)")
+    cmp.add_argument(
+        "--gpu-fraction",
+        type=float,
+        default=0.25,
+        help="ray with --device cuda: GPU share each run requests (0.25)",
+    )
+    cmp.add_argument(
+        "--progress-every", type=float, default=30.0, help="seconds between progress lines (30)"
+    )
+    cmp.add_argument("--quiet", action="store_true", help="no progress lines or bar")
+    cmp.add_argument(
+        "--config",
+        action="append",
+        default=[],
+        metavar="YAML",
+        help="extra YAML preset (repeatable)",
+    )
+    cmp.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="config override for every run (repeatable)",
+    )
+    cmp.set_defaults(func=cmd_compare)
+
+    rep = sub.add_parser("report", help="(re)write the report of a compare folder")
+    rep.add_argument("dir", metavar="DIR", help="a folder made by compare")
+    rep.set_defaults(func=cmd_report)
     return parser
 
 
