@@ -495,6 +495,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
         raise UsageError('--backend ray needs Ray: pip install "dreamer-lvs[ray]"')
     if args.address is not None and args.backend != "ray":
         raise UsageError("--address needs --backend ray")
+    if not args.gpu_fraction > 0:
+        raise UsageError(f"--gpu-fraction must be positive, got {args.gpu_fraction}")
     jobs_count = args.jobs or os.cpu_count() or 1
     threads = args.threads or (
         max(1, (os.cpu_count() or 1) // jobs_count) if args.backend == "local" else 1
@@ -507,7 +509,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
         gammas=list(dict.fromkeys(args.gammas)) if args.gammas else None,
         tabular=args.tabular,
         size=args.size or "small",
-        obs=args.obs or "pixels",
+        obs=args.obs,
         steps=args.steps,
         episodes=args.episodes,
         device=args.device,

@@ -90,7 +90,7 @@ class Plan:
     gammas: Sequence[float] | None = None  # None: the config's discount (tabular: 1.0)
     tabular: bool = False
     size: str = "small"
-    obs: str = "pixels"
+    obs: str | None = None  # None: pixels (as train), unless a --set says otherwise
     steps: int | None = None
     episodes: int | None = None
     device: str | None = None
@@ -132,11 +132,12 @@ def build_jobs(plan: Plan, out: str | Path) -> list[Job]:
                 gammas = plan.gammas or [1.0]
             else:
                 presets = [*train_presets(env, plan.size, method), *plan.config_files]
-                extra = [f"train.threads={plan.threads}"]
-                extra += [] if plan.steps is None else [f"train.steps={plan.steps}"]
-                extra += [] if plan.device is None else [f"train.device={plan.device}"]
-                base = [f"env.obs={plan.obs}", *plan.overrides, *extra]
-                base += [f"env.name={env}", f"train.method={method}"]
+                # Defaults first, then --set, then the explicit flags (as for train).
+                base = [*([] if plan.obs else ["env.obs=pixels"]), f"train.threads={plan.threads}"]
+                base += [*plan.overrides, f"env.name={env}", f"train.method={method}"]
+                base += [] if plan.steps is None else [f"train.steps={plan.steps}"]
+                base += [] if plan.device is None else [f"train.device={plan.device}"]
+                base += [] if plan.obs is None else [f"env.obs={plan.obs}"]
                 cfg0 = load_config(presets, base)
                 gammas = plan.gammas or [cfg0.behavior.discount]
             for gamma in dict.fromkeys(gammas):
@@ -147,7 +148,8 @@ def build_jobs(plan: Plan, out: str | Path) -> list[Job]:
                         cfg = load_config(
                             presets, [*base, f"seed={seed}", f"behavior.discount={gamma}"]
                         )
-                    path = run_path(Path(out), env, family, method, gamma, seed)
+                    # Absolute: Ray workers on other nodes have another working folder.
+                    path = run_path(Path(out).absolute(), env, family, method, gamma, seed)
                     jobs.append(Job(env, family, method, float(gamma), seed, cfg, path))
     return jobs
 
