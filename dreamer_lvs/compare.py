@@ -330,7 +330,6 @@ class Progress:
 
     def poll(self, pending: Sequence[Job]) -> None:
         """Read ``run.json`` and ``metrics.jsonl`` of the runs not yet finished."""
-        now = time.time()
         for job in pending:
             status = read_status(job.run_dir)
             attempt = int(status.get("attempts", 1) or 1)
@@ -345,6 +344,7 @@ class Progress:
                 continue
             done, total = steps
             self._advance(job.name, min(done / total, 0.99))
+            now = time.time()
             if now - self.last_line[job.name] >= self.every:
                 self.last_line[job.name] = now
                 self.line(f"running  {job.name}  {done}/{total} env steps ({done / total:.0%})")
@@ -385,7 +385,10 @@ def run_local(
                 except Exception as exc:  # noqa: BLE001 - recorded as a failed run
                     error = _describe(exc)
             on_done(job, outcome, error)
+            if outcome is not None and outcome["state"] == "interrupted":
+                raise KeyboardInterrupt  # Ctrl-C stopped the run: stop the comparison
         return
+    workers = min(workers, len(jobs))
     with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn")) as pool:
         futures = {pool.submit(run_job, job): (job, 1) for job in jobs}
         while futures:
@@ -506,7 +509,8 @@ def compare(
         if outcome is None:
             write_status(job, "failed", error=error)
             summary["failed"].append(job.name)
-            progress.finished(job, "failed", error or "")
+            short = error if error is None or len(error) <= 160 else error[:157] + "..."
+            progress.finished(job, "failed", short or "")
             return
         summary[outcome["state"]].append(job.name)
         final = outcome.get("final")

@@ -231,7 +231,8 @@ def local_base(tmp_path_factory):
     out = base / "local"
     corrupt_checkpoint(out)
     argv = ["compare", "--env", "cliff", "--methods", "dreamer,lvs", "--out", str(out)]
-    argv += [*TINY, "--steps", "60", "--jobs", "2"]
+    argv += [*[a for a in TINY if a != "--quiet"], "--steps", "60", "--jobs", "2"]
+    argv += ["--progress-every", "0"]
     stdout, stderr = io.StringIO(), io.StringIO()
     with pytest.MonkeyPatch.context() as mp:
         mp.setenv("HOME", str(base / "home"))
@@ -280,6 +281,35 @@ def test_local_backend_then_resume(run_cli, local_run):
     ]
     calls = json.loads((out / "compare.json").read_text())["calls"]
     assert [c["skipped"] for c in calls] == [0, 1, 0]
+
+
+def test_progress_lines(local_run):
+    out, code, stdout, err = local_run
+    lines = [line.strip() for line in err.splitlines()]
+    assert "queued   cliff/dreamer/gamma1/seed0" in lines
+    assert "queued   cliff/lvs/gamma1/seed0" in lines
+    assert "running  cliff/dreamer/gamma1/seed0" in lines
+    assert any(line.startswith("done     cliff/dreamer/gamma1/seed0  final") for line in lines)
+    assert any(line.startswith("failed   cliff/lvs/gamma1/seed0  Checkpoint") for line in lines)
+    assert "runs [" in err  # the overall bar, with its ETA
+
+
+def test_progress_of_a_running_run(tmp_path, capsys):
+    plan = compare.Plan(envs=["cliff"], methods=["lvs"], seeds=1, size="tiny", steps=200)
+    (job,) = compare.build_jobs(plan, tmp_path)
+    job.run_dir.mkdir(parents=True)
+    assert compare.progress_of(job) is None
+    lines = [json.dumps({"env_step": s}) for s in (20, 40)]
+    (job.run_dir / "metrics.jsonl").write_text("\n".join(lines) + '\n{"env_st')  # torn tail
+    assert compare.progress_of(job) == (40, 200)
+    progress = compare.Progress([job], every=0.0)
+    compare.write_status(job, "running", attempts=1)
+    progress.poll([job])
+    progress.close()
+    err = capsys.readouterr().err.splitlines()
+    assert "running  cliff/lvs/gamma1/seed0" in err
+    assert "running  cliff/lvs/gamma1/seed0  40/200 env steps (20%)" in err
+    assert progress.bar.n == pytest.approx(0.2)
 
 
 def test_ray_backend_same_report_layout(run_cli, local_run):
