@@ -493,9 +493,18 @@ def _panels(items: Sequence[dict[str, Any]]) -> dict[tuple[str, str], list[dict[
     return dict(out)
 
 
-def _series_label(item: dict[str, Any], several_gammas: bool) -> str:
-    label = _label(item)
-    return f"{label} gamma={item['gamma']:g}" if several_gammas else label
+def main_gamma(items: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The items at each panel's main gamma (1.0 where present, else the largest): the
+    CV chart, curves and trap counts show that one; the sweep shows every gamma."""
+    gammas: dict[tuple, set[float]] = defaultdict(set)
+    for item in items:
+        gammas[item["env"], item["family"]].add(item["gamma"])
+    main = {k: 1.0 if 1.0 in v else max(v) for k, v in gammas.items()}
+    return [i for i in items if i["gamma"] == main[i["env"], i["family"]]]
+
+
+def _title(env: str, family: str, gamma: float) -> str:
+    return f"{env}{' (tabular)' if family == 'tabular' else ''}, gamma = {gamma:g}"
 
 
 def _figure(plt, n: int):
@@ -507,11 +516,7 @@ def plot_cv(report: dict[str, Any], path: Path) -> None:
     """Fig. 12: CV per method, one panel per world (at its largest gamma); the paper's CV
     (std / mean of its Table IV) hatched beside ours."""
     plt = _pyplot()
-    top = {}
-    for r in report["table"]:
-        top[r["env"], r["family"]] = max(top.get((r["env"], r["family"]), 0.0), r["gamma"])
-    rows = [r for r in report["table"] if r["gamma"] == top[r["env"], r["family"]]]
-    panels = _panels(rows)
+    panels = _panels(main_gamma(report["table"]))
     fig, axes = _figure(plt, len(panels))
     for ax, ((env, family), items) in zip(axes, panels.items(), strict=False):
         xs = np.arange(len(items))
@@ -520,8 +525,8 @@ def plot_cv(report: dict[str, Any], path: Path) -> None:
         ax.bar(xs - 0.2, ours, 0.4, label="ours")
         if not all(np.isnan(paper)):
             ax.bar(xs + 0.2, paper, 0.4, hatch="//", fill=False, label="paper (Table IV)")
-        ax.set_xticks(xs, [_label(r) for r in items])
-        ax.set_title(f"{env}{' (tabular)' if family == 'tabular' else ''}")
+        ax.set_xticks(xs, [r["method"] for r in items])
+        ax.set_title(_title(env, family, items[0]["gamma"]))
         ax.set_ylabel("CV = std / mean of final performance")
         ax.grid(axis="y", alpha=0.3)
         ax.legend()
@@ -534,20 +539,19 @@ def plot_curves(report: dict[str, Any], path: Path) -> None:
     """Figs. 10-11: mean greedy return with a shaded +- std band per method, one panel per
     world; the paper's final mean as a dotted line of the same colour."""
     plt = _pyplot()
-    panels = _panels(report["curves"])
+    panels = _panels(main_gamma(report["curves"]))
     fig, axes = _figure(plt, len(panels))
     for ax, ((env, family), items) in zip(axes, panels.items(), strict=False):
-        several = len({c["gamma"] for c in items}) > 1
         for c in items:
             x, m, s = np.array(c["x"]), np.array(c["mean"]), np.array(c["std"])
-            (line,) = ax.plot(x, m, label=_series_label(c, several))
+            (line,) = ax.plot(x, m, label=c["method"])
             ax.fill_between(x, m - s, m + s, color=line.get_color(), alpha=0.2)
             paper = paper_numbers(env, family, c["method"], c["gamma"])
             if paper is not None:
                 ax.axhline(paper[0], color=line.get_color(), ls=":", lw=1)
         ax.set_xlabel("training episodes" if family == "tabular" else "environment steps")
         ax.set_ylabel("greedy return")
-        ax.set_title(f"{env}{' (tabular)' if family == 'tabular' else ''}  (dotted: paper)")
+        ax.set_title(_title(env, family, items[0]["gamma"]) + "  (dotted: paper)")
         ax.grid(alpha=0.3)
         ax.legend()
     fig.tight_layout()
@@ -558,15 +562,15 @@ def plot_curves(report: dict[str, Any], path: Path) -> None:
 def plot_traps(report: dict[str, Any], path: Path) -> None:
     """Seeds whose greedy policy holds a transient trap at each evaluation, per method."""
     plt = _pyplot()
-    panels = _panels(report["traps"])
+    panels = _panels(main_gamma(report["traps"]))
     fig, axes = _figure(plt, len(panels))
     for ax, ((env, family), items) in zip(axes, panels.items(), strict=False):
-        several = len({c["gamma"] for c in items}) > 1
         for c in items:
-            ax.step(c["x"], c["trapped"], where="mid", label=_series_label(c, several))
+            ax.step(c["x"], c["trapped"], where="mid", label=c["method"])
+        ax.yaxis.get_major_locator().set_params(integer=True)
         ax.set_xlabel("training episodes" if family == "tabular" else "environment steps")
         ax.set_ylabel("seeds with a transient trap")
-        ax.set_title(f"{env}{' (tabular)' if family == 'tabular' else ''}")
+        ax.set_title(_title(env, family, items[0]["gamma"]))
         ax.grid(alpha=0.3)
         ax.legend()
     fig.tight_layout()
@@ -583,7 +587,7 @@ def plot_gamma(report: dict[str, Any], path: Path) -> None:
         for s in items:
             m = [np.nan if v is None else v for v in s["final_mean"]]
             sd = [np.nan if v is None else v for v in s["final_std"]]
-            ax.errorbar(s["gamma"], m, yerr=sd, marker="o", capsize=3, label=_label(s))
+            ax.errorbar(s["gamma"], m, yerr=sd, marker="o", capsize=3, label=s["method"])
         ax.set_xlabel("gamma")
         ax.set_ylabel("final performance")
         ax.set_title(f"{env}{' (tabular)' if family == 'tabular' else ''}")
