@@ -311,10 +311,9 @@ class Progress:
         self.bar.set_postfix(parts, refresh=True)
 
     def _advance(self, name: str, fraction: float) -> None:
-        delta = fraction - self.fraction[name]
-        if delta > 0:
+        if fraction > self.fraction[name]:
             self.fraction[name] = fraction
-            self.bar.update(delta)
+            self.bar.update(round(sum(self.fraction.values()), 6) - self.bar.n)
 
     def started(self, job: Job, attempt: int = 1) -> None:
         self.state[job.name] = "running"
