@@ -268,3 +268,30 @@ def test_replay_targets_loop_cut_by_the_window_end_and_timeouts():
     out = replay("ABCD", [0, 0, 0, 0], [False] * 4, [True, False, True, False], [0, 0.3, 0, 0.6])
     assert out["ret"][:2] == [0.3, 0.3]
     assert out["trained"] == [True, False, True]
+
+
+def test_behaviour_policy_mixes_the_actor_with_uniform_exploration():
+    from dreamer_lvs.config import BehaviorConfig, LVSConfig, ModelConfig
+    from dreamer_lvs.lvs import LVSBehavior
+
+    torch.manual_seed(0)
+    model = ModelConfig(units=16, mlp_layers=1, bins=15)
+    beh = LVSBehavior(8, 4, True, model, BehaviorConfig(), LVSConfig(explore=0.4))
+    feat = torch.randn(3, 8)
+    actor = beh.actor.dist(feat).probs
+    probs = beh.behaviour_probs(feat)  # (3, 4)
+    torch.testing.assert_close(probs, 0.6 * actor + 0.1)
+    torch.testing.assert_close(probs.sum(-1), torch.ones(3))
+    # Greedy actions ignore exploration; sampled ones follow the mixture.
+    assert torch.equal(beh.policy(feat, greedy=True).argmax(-1), actor.argmax(-1))
+    many = beh.policy(feat[:1].expand(20000, 8)).mean(0)  # (4,) empirical frequencies
+    torch.testing.assert_close(many, probs[0], atol=0.02, rtol=0)
+    plain = LVSBehavior(8, 4, True, model, BehaviorConfig(), LVSConfig(explore=0.0))
+    torch.testing.assert_close(plain.behaviour_probs(feat), plain.actor.dist(feat).probs)
+
+
+def test_explore_must_be_a_probability():
+    from dreamer_lvs.config import ConfigError, LVSConfig
+
+    with pytest.raises(ConfigError, match="lvs.explore"):
+        LVSConfig(explore=1.5)
