@@ -80,3 +80,8 @@ train:
   precision: auto         # auto (bf16 on CUDA, fp32 on CPU), fp32 or bf16 (autocast).
   threads: 0              # torch CPU threads; 0 = all cores.
   compile: false          # torch.compile the world model and behaviour networks.
+
+record:
+  every: 1                # Record every N-th evaluation into RUN_DIR/recordings/ (0 = off; 1 = every one).
+  episodes: 1             # Greedy evaluation episodes per recording (the first N).
+  jpeg_quality: 85        # JPEG quality of the recorded frames; 0 = lossless PNG.

@@ -402,6 +402,13 @@ def cmd_eval(args: argparse.Namespace) -> int:
         raise UsageError(f"checkpoint does not fit the run's config: {msg}") from None
     agent.eval()
     result = evaluate(agent, env, args.episodes, args.seed, cfg)
+    if args.record:
+        from dreamer_lvs.recording import record_evaluation
+
+        step = int(data.get("counters", {}).get("env_steps", 0))
+        tag = f"{step:08d}-eval-s{args.seed}"
+        path = record_evaluation(run_dir, agent, env, cfg, args.seed, step, None, -1, tag)
+        print(f"recording: {path}", file=sys.stderr)
     env.close()
     episodes = result["episodes"]
     returns = np.array([e["return"] for e in episodes])
@@ -430,6 +437,16 @@ def cmd_eval(args: argparse.Namespace) -> int:
             f" cycle rate {cycles}"
         )
     return 0
+
+
+def cmd_replay(args: argparse.Namespace) -> int:
+    from dreamer_lvs import recording
+
+    try:
+        recording.recording_files(args.paths)  # one clear line for a bad path, exit 2
+    except ValueError as err:
+        raise UsageError(str(err)) from None
+    return recording.replay(args.paths, args.episode, args.web, args.port, args.grpc_port)
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
@@ -644,7 +661,30 @@ def build_parser() -> Parser:
     ev.add_argument("--seed", type=non_negative_int, default=0, help="first episode seed (0)")
     ev.add_argument("--device", default=None, help="auto, cpu, cuda (default: the run's)")
     ev.add_argument("--json", action="store_true", help="print one JSON object")
+    ev.add_argument(
+        "--record",
+        action="store_true",
+        help="also write a Rerun recording (record.episodes episodes) to RUN_DIR/recordings/",
+    )
     ev.set_defaults(func=cmd_eval)
+
+    rp = sub.add_parser(
+        "replay",
+        help="open Rerun recordings (native viewer, or the web viewer on 127.0.0.1)",
+        description="Open the recordings of runs (RUN_DIR/recordings/*.rrd) or .rrd files, "
+        "each run as its own recording. The native viewer opens where a display exists; "
+        "otherwise, or with --web, the web viewer is served on 127.0.0.1 and its URL printed.",
+    )
+    rp.add_argument("paths", nargs="+", metavar="RUN_DIR|FILE.rrd", help="runs or recordings")
+    rp.add_argument(
+        "--episode", type=non_negative_int, default=None, help="lay out episode K (default 0)"
+    )
+    rp.add_argument("--web", action="store_true", help="serve the web viewer on 127.0.0.1")
+    rp.add_argument("--port", type=positive_int, default=9090, help="web viewer port (9090)")
+    rp.add_argument(
+        "--grpc-port", type=positive_int, default=9876, help="recording server port (9876)"
+    )
+    rp.set_defaults(func=cmd_replay)
     return parser
 
 

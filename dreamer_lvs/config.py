@@ -295,6 +295,27 @@ class TrainConfig:
         )
 
 
+@dataclass(frozen=True)
+class RecordConfig:
+    """Rerun recordings of greedy evaluations (``dreamer_lvs/recording.py``)."""
+
+    every: int = _opt(
+        1, "Record every N-th evaluation into RUN_DIR/recordings/ (0 = off; 1 = every one)."
+    )
+    episodes: int = _opt(1, "Greedy evaluation episodes per recording (the first N).")
+    jpeg_quality: int = _opt(85, "JPEG quality of the recorded frames; 0 = lossless PNG.")
+
+    def __post_init__(self):
+        _require(self.every >= 0, "record.every", "must be >= 0", self.every)
+        _require(self.episodes > 0, "record.episodes", "must be positive", self.episodes)
+        _require(
+            0 <= self.jpeg_quality <= 100,
+            "record.jpeg_quality",
+            "must lie in [0, 100]",
+            self.jpeg_quality,
+        )
+
+
 METHODS = ("dreamer", "ta", "lvs")
 """Dreamer-family methods of ``train.method``."""
 
@@ -311,6 +332,7 @@ class Config:
     behavior: BehaviorConfig = _section(BehaviorConfig, "Actor-critic learning in imagination.")
     lvs: LVSConfig = _section(LVSConfig, "Last-visit sampling in imagination.")
     train: TrainConfig = _section(TrainConfig, "The Dreamer training loop.")
+    record: RecordConfig = _section(RecordConfig, "Rerun recordings of evaluations.")
 
     def __post_init__(self):
         _require(self.seed >= 0, "seed", "must be non-negative", self.seed)

@@ -2,7 +2,7 @@
 
 Run folder layout (``logs/{world}__{method}__{seed}__{time}/``): ``config.yaml``,
 ``metrics.jsonl``, ``episodes.jsonl``, ``evals.jsonl``, ``results.json``,
-``tensorboard/``, ``replay/chunk-*.npz``, ``checkpoint.pt``.
+``tensorboard/``, ``replay/chunk-*.npz``, ``checkpoint.pt``, ``recordings/eval-*.rrd``.
 """
 
 from __future__ import annotations
@@ -18,6 +18,7 @@ import numpy as np
 import torch
 
 import worlds
+from dreamer_lvs import recording
 from dreamer_lvs.agent import Agent, resolve_device
 from dreamer_lvs.checkpoint import (
     FILENAME,
@@ -342,6 +343,14 @@ class Trainer:
         if "q_rv" in values:
             q = np.add(values["q_rv"], values["q_lv"])
             record["start_q_max"] = float(q.max())
+        if recording.due(self.cfg.record, c.evals):  # Rerun recording of this evaluation
+            began = time.perf_counter()
+            since = c.env_steps - t.eval_every * self.cfg.record.every
+            path = recording.record_evaluation(
+                self.dir, self.agent, self.eval_env, self.cfg, seed, c.env_steps, record, since
+            )
+            record["record_s"] = time.perf_counter() - began
+            record["record_bytes"] = path.stat().st_size
         self.logger.write("evals", record, step=c.env_steps)
 
     def _log_metrics(self, last):
