@@ -433,6 +433,9 @@ def _log_series_names(rec, prefix: str, trace: Trace, names: list[str]) -> None:
     if "v" in trace.values[0]:
         rec.log(f"{prefix}/values/v", rr.SeriesLines(names=["v"]), static=True)
     rec.log(f"{prefix}/action", rr.SeriesPoints(names=["action"], marker_sizes=[3.0]), static=True)
+    for key, name in (("reward", "reward"), ("imagined/reward", "imagined reward")):
+        rec.log(f"{prefix}/{key}", rr.SeriesLines(names=[name]), static=True)
+    rec.log(f"{prefix}/imagined/cont", rr.SeriesLines(names=["imagined continue"]), static=True)
     legend = " ".join(f"{i}={a}" for i, a in enumerate(names))
     rec.log(f"{prefix}/action_names", rr.TextDocument(legend), static=True)
 
@@ -618,14 +621,15 @@ def log_training(
 def training_curves(run_dir: Path, record: dict | None, since: int, until: int) -> dict:
     """The curves of ``(since, until]`` from the run folder's logs: evaluation figures
     (``evals.jsonl``, then ``record``, the evaluation being recorded, at ``until``),
-    training-episode returns and losses."""
+    training-episode returns and losses. The trainer writes the metrics row of a step
+    after that step's evaluation, so losses are taken from ``[since, until]``."""
     from dreamer_lvs.logger import read_jsonl
 
-    def rows(name):
+    def rows(name, first=since + 1):
         path = run_dir / f"{name}.jsonl"
         if not path.exists():
             return []
-        return [r for r in read_jsonl(path) if since < r.get("env_step", -1) <= until]
+        return [r for r in read_jsonl(path) if first <= r.get("env_step", -1) <= until]
 
     def figures(r):
         return {k: r[k] for k in CURVE_KEYS if isinstance(r.get(k), (int, float))}
@@ -636,7 +640,7 @@ def training_curves(run_dir: Path, record: dict | None, since: int, until: int) 
     episodes = [(r["env_step"], r["return"]) for r in rows("episodes")]
     losses = [
         (r["env_step"], {k: r[k] for k in LOSS_KEYS if isinstance(r.get(k), (int, float))})
-        for r in rows("metrics")
+        for r in rows("metrics", first=since)  # the row at ``since`` follows its evaluation
     ]
     return {"evals": sorted(evals.items()), "episodes": episodes, "losses": losses}
 
@@ -807,14 +811,35 @@ def latest_tag(files: Sequence[Path]) -> str | None:
     return tags[-1] if tags else None
 
 
+# Headless Chromium flags under which the web viewer renders here (software WebGL).
+CHROMIUM_FLAGS = (
+    "--headless=new",
+    "--no-sandbox",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--use-angle=swiftshader",
+    "--enable-unsafe-swiftshader",
+    "--ignore-gpu-blocklist",
+)
+
+
 def rerun_binary() -> str:
-    """The ``rerun`` viewer executable of the installed rerun-sdk."""
-    found = shutil.which(
-        "rerun",
-        path=os.pathsep.join([str(Path(sys.executable).parent), os.environ.get("PATH", "")]),
-    )
+    """The ``rerun`` viewer executable that the rerun-sdk wheel ships (``rerun_cli/rerun``;
+    the ``rerun`` script on PATH is a Python wrapper that would outlive a terminate)."""
+    import importlib.util
+
+    spec = importlib.util.find_spec("rerun_cli")
+    if spec is not None and spec.origin is not None:
+        binary = Path(spec.origin).parent / ("rerun.exe" if os.name == "nt" else "rerun")
+        if binary.is_file() and os.access(binary, os.X_OK):
+            return str(binary)
+    path = os.pathsep.join([str(Path(sys.executable).parent), os.environ.get("PATH", "")])
+    found = shutil.which("rerun", path=path)
     if found is None:
-        raise ValueError("the rerun viewer binary is not on PATH (pip install rerun-sdk)")
+        raise ValueError("the rerun viewer binary is not installed (pip install rerun-sdk)")
     return found
 
 
