@@ -131,26 +131,31 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("out")
     parser.add_argument("paths", nargs="+")
     parser.add_argument("--episode", type=int, default=0)
+    parser.add_argument("--training", action="store_true", help="open on the training tab")
     parser.add_argument("--wait", type=float, default=90.0)
     args = parser.parse_args(argv)
+    files = [f for group in recording.recording_files(args.paths) for f in group]
     port, grpc = free_port(), free_port()
-    cmd = [sys.executable, "-m", "dreamer_lvs", "replay", *args.paths, "--web"]
-    cmd += ["--port", str(port), "--grpc-port", str(grpc), "--episode", str(args.episode)]
-    proc = subprocess.Popen(cmd)
-    try:
-        time.sleep(3)
+    with tempfile.TemporaryDirectory() as tmp:
+        layout = Path(tmp) / "layout.rbl"
+        tag = recording.latest_tag(files)
+        recording.blueprint(tag, args.episode, args.training).save(recording.APP_ID, layout)
+        cmd = recording.viewer_command(files, layout, True, port, grpc)
+        proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        try:
+            time.sleep(3)
 
-        def ready(rgb):  # the map image (cliff red) and the trajectory are drawn
-            return (
-                colour_pixels(rgb, (200, 40, 40)) > 500
-                and colour_pixels(rgb, recording.PATH_COLOR) > 100
-            )
+            def ready(rgb):  # the map image (cliff red) and the trajectory are drawn
+                return (
+                    colour_pixels(rgb, (200, 40, 40)) > 500
+                    and colour_pixels(rgb, recording.PATH_COLOR) > 100
+                )
 
-        ok = screenshot(recording.web_url(port, grpc), args.out, ready, args.wait)
-        print(f"{args.out}: {'rendered' if ok else 'not ready after the wait'}")
-    finally:
-        proc.terminate()
-        proc.wait(timeout=15)
+            ok = screenshot(recording.web_url(port, grpc), args.out, ready, args.wait)
+            print(f"{args.out}: {'rendered' if ok else 'not ready after the wait'}")
+        finally:
+            proc.terminate()
+            proc.wait(timeout=15)
     return 0 if ok else 1
 
 

@@ -645,8 +645,9 @@ def training_curves(run_dir: Path, record: dict | None, since: int, until: int) 
     return {"evals": sorted(evals.items()), "episodes": episodes, "losses": losses}
 
 
-def blueprint(tag: str, episode: int = 0):
-    """The layout: an episode tab (timeline ``step``) and a training tab (``train_step``)."""
+def blueprint(tag: str, episode: int = 0, training: bool = False):
+    """The layout: an episode tab (timeline ``step``) and a training tab (``train_step``);
+    ``training`` opens on the training tab."""
     import rerun.blueprint as rrb
 
     ep = f"/eval/{tag}/ep{episode}"
@@ -698,8 +699,8 @@ def blueprint(tag: str, episode: int = 0):
         name="training (timeline train_step)",
     )
     return rrb.Blueprint(
-        rrb.Tabs(episode_tab, training_tab, active_tab=0),
-        rrb.TimePanel(timeline=EPISODE_TIMELINE),
+        rrb.Tabs(episode_tab, training_tab, active_tab=1 if training else 0),
+        rrb.TimePanel(timeline=TRAIN_TIMELINE if training else EPISODE_TIMELINE),
         rrb.SelectionPanel(state="collapsed"),
         rrb.BlueprintPanel(state="collapsed"),
     )

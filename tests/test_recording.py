@@ -296,3 +296,27 @@ def test_headless_chromium_renders_the_recording(lvs_run, tmp_path):
     img = cv2.imread(str(shot))
     assert img is not None and img.shape[1] == 1600
     assert ok, "the recording did not render in headless Chromium within 90 s"
+
+
+@pytest.mark.parametrize(
+    ("world", "labels"),
+    [
+        ("_doom_map", {"dead zone", "target", "alcove", "west", "north", "east"}),
+        ("_jaco_map", {"table", "straight line", "wall", "start", "cube"}),
+        ("_youbot_map", {"wall", "cell 0", "cell 5"}),
+    ],
+)
+def test_maps_of_the_simulated_worlds(world, labels):
+    """Each world's map from its geometry, without starting its simulator; the start lies
+    inside the map's raster."""
+    import importlib
+
+    wmap = getattr(recording, world)()
+    assert labels <= {r[0] for r in wmap.regions} | {m[0] for m in wmap.markers}
+    module = importlib.import_module(f"worlds.{world[1:-4]}")
+    start = {"_doom_map": lambda: module.START[:2], "_jaco_map": lambda: module.cell_xy(3, 0)}
+    start["_youbot_map"] = lambda: module.START
+    px = recording.to_pixels(wmap, 16.0)
+    x, y = px.to_map({"position": start[world]()})
+    h, w = recording.raster(px).shape[:2]
+    assert 0 <= x < w and 0 <= y < h
