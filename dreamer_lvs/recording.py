@@ -513,7 +513,7 @@ def log_episode(rec, prefix: str, trace: Trace, agent, env, wmap: WorldMap, cfg,
                 centers=traps,
                 sizes=np.full_like(traps, 0.9 * scale),
                 colors=TRAP_COLOR,
-                radii=0.06 * scale,
+                radii=0.08 * scale,
                 draw_order=2.0,
             )
             rec.log(f"{prefix}/map/traps", boxes)
@@ -586,9 +586,9 @@ def log_training(
             "training/traps",
             rr.Boxes2D(
                 centers=traps,
-                sizes=np.full_like(traps, 0.9),
+                sizes=np.full_like(traps, 0.9 * scale),
                 colors=TRAP_COLOR,
-                radii=0.06,
+                radii=0.08 * scale,
                 draw_order=2.0,
             ),
         )

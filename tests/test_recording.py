@@ -216,6 +216,8 @@ def test_planted_trap_is_highlighted(tmp_path, monkeypatch):
     rows, timelines, chunks, _ = read(path)
     boxes = column(chunks["/training/traps"], "Boxes2D:centers")[0]
     assert sorted(map(tuple, boxes)) == [(8.0, 8.0), (8.0, 24.0)]
+    half = column(chunks["/training/traps"], "Boxes2D:half_sizes")[0]
+    assert np.allclose(half, 0.45 * 16)  # a ring just inside each 16-pixel cell
     colors = column(chunks["/training/policy"], "Arrows2D:colors")[0]
     assert len(colors) == 5  # 6 cells; the goal is terminal
     assert sum(c == rgba(recording.TRAP_COLOR) for c in colors) == 2  # trap arrows in orange
