@@ -100,11 +100,11 @@ def world_map(env) -> WorldMap:
     if module == "worlds.grid":
         return to_pixels(_grid_map(base), 16.0)
     if module == "worlds.doom":
-        return to_pixels(_doom_map(), 0.25)  # map units: a player is 32 wide
+        return to_pixels(_doom_map(), 0.25, 12.0)  # map units: a player is 32 wide
     if module == "worlds.jaco":
         return to_pixels(_jaco_map(), 16.0)
     if module == "worlds.youbot":
-        return to_pixels(_youbot_map(), 60.0)  # metres
+        return to_pixels(_youbot_map(), 60.0, 15.0)  # metres; a forward step is 0.25 m
     return WorldMap([], [], _position)
 
 
@@ -208,9 +208,10 @@ def _youbot_map() -> WorldMap:
     return WorldMap(regions, markers, to_map)
 
 
-def to_pixels(wmap: WorldMap, px: float) -> WorldMap:
+def to_pixels(wmap: WorldMap, px: float, unit: float | None = None) -> WorldMap:
     """The same map in the pixel coordinates of its raster (``px`` pixels per map unit,
-    origin at the top-left corner of the regions' bounding box)."""
+    origin at the top-left corner of the regions' bounding box); ``unit`` is the size in
+    pixels of about one agent step, for markers and lines (default ``px``)."""
     if not wmap.regions:
         return wmap
     x0 = min(r[1] for r in wmap.regions)
@@ -227,7 +228,7 @@ def to_pixels(wmap: WorldMap, px: float) -> WorldMap:
     cells = (lambda s: pt(wmap.cells(s))) if wmap.cells is not None else None
     moves = wmap.moves * px if wmap.moves is not None else None
     out = WorldMap(regions, markers, lambda info: pt(wmap.to_map(info)), cells, moves)
-    out.unit = px
+    out.unit = px if unit is None else unit
     return out
 
 
