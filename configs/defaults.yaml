@@ -59,6 +59,7 @@ lvs:
   starts: 512             # Imagination start states per update (of B * T = 1024); 0 = all.
   bootstrap_revisit: true # Count the bootstrap state s_H in revisit detection.
   lv_margin: 0            # Do not train Q_lv from last visits in the final N steps of a window.
+  lv_prior: 0.0           # Pull of Q_lv towards 0 at revisit samples (never-last-visit actions).
   explore: 0.3            # Uniform-random action probability when imagining and acting in training.
 
 train:

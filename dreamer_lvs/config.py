@@ -202,6 +202,11 @@ class LVSConfig:
     lv_margin: int = _opt(
         0, "Do not train Q_lv from last visits in the final N steps of a window (0: train all)."
     )
+    lv_prior: float = _opt(
+        0.0,
+        "Weight of a pull of Q_lv towards 0 at revisit samples: a prior for actions that "
+        "are never a last visit (e.g. into a wall); 0 = the paper's masked estimator.",
+    )
     explore: float = _opt(
         0.3,
         "Probability of a uniformly random action in the behaviour policy, in imagination and "
@@ -215,6 +220,7 @@ class LVSConfig:
             "must be code, distance, oracle or off",
             self.revisit,
         )
+        _require(self.lv_prior >= 0, "lvs.lv_prior", "must be >= 0", self.lv_prior)
         _require(0 <= self.explore <= 1, "lvs.explore", "must lie in [0, 1]", self.explore)
         _require(
             self.source in ("imagination", "replay"),

@@ -115,6 +115,7 @@ class QCritic(nn.Module):
         lv_mask: torch.Tensor,
         slowreg: float,
         hidden: dict[str, torch.Tensor] | None = None,
+        lv_prior: float = 0.0,
     ) -> torch.Tensor:
         """``(...)`` NLL of the targets at the taken actions, plus the slow regulariser.
 
@@ -123,6 +124,10 @@ class QCritic(nn.Module):
             rv: ``(...)`` revisit targets (every step); lv: ``(...)`` last-visit targets,
                 trained only where ``lv_mask`` ``(...)`` is True.
             hidden: :meth:`hidden` of ``feat``, when already computed (with gradients).
+            lv_prior: weight of a pull of ``Q_lv`` towards 0 at revisit samples (where
+                ``lv_mask`` is False): a prior for pairs ``(s, a)`` that are never a last
+                visit (e.g. bumping into a wall), whose ``Q_lv`` would otherwise be
+                whatever the network extrapolates. 0: the paper's masked estimator.
         """
         index = action.argmax(-1)  # (...)
         hidden = self.hidden(feat) if hidden is None else hidden
@@ -138,7 +143,13 @@ class QCritic(nn.Module):
                     slow = self._taken_logits(self.slow[part], slow_hidden[part], index)
                     slow_mean = self.twohot.mean(slow)
                 loss = loss + slowreg * self.twohot.nll(logits, slow_mean)
-            total = total + (loss if mask is None else loss * mask.float())
+            if mask is None:
+                total = total + loss
+                continue
+            total = total + loss * mask.float()
+            if lv_prior:
+                zero = self.twohot.nll(logits, torch.zeros_like(target))
+                total = total + lv_prior * zero * (~mask.bool()).float()
         return total
 
     @torch.no_grad()

@@ -268,7 +268,14 @@ class LVSBehavior(nn.Module):
         scale = self.retnorm.update(tg.ret)
         actor, entropy = self._actor_loss(feat[:-1], q[:-1], scale, weight)
         critic_loss = self.critic.loss(
-            feat[:-1], action, tg.rv, tg.lv, tg.lv_mask, self.cfg.slowreg, hidden=hidden
+            feat[:-1],
+            action,
+            tg.rv,
+            tg.lv,
+            tg.lv_mask,
+            self.cfg.slowreg,
+            hidden=hidden,
+            lv_prior=lv.lv_prior,
         )
         critic = (weight * critic_loss).mean()
         reached = weight.sum().clamp(min=1e-6)
@@ -323,7 +330,14 @@ class LVSBehavior(nn.Module):
             )
         action = batch["action"][:, 1:]  # (B, T-1): the action taken in s_t
         critic_loss = self.critic.loss(
-            feat[:, :-1], action, tg.rv, tg.lv, tg.lv_mask, self.cfg.slowreg, hidden=hidden
+            feat[:, :-1],
+            action,
+            tg.rv,
+            tg.lv,
+            tg.lv_mask,
+            self.cfg.slowreg,
+            hidden=hidden,
+            lv_prior=lv.lv_prior,
         )
         critic = (tg.trained.float() * critic_loss).sum() / tg.trained.sum().clamp(min=1)
         scale = self.retnorm.update(tg.ret[tg.trained] if tg.trained.any() else tg.ret)

@@ -222,6 +222,26 @@ def test_q_critic_lv_mask_blocks_learning():
     assert all(g is None or g.abs().max() == 0 for g in lv_grads)
 
 
+def test_q_critic_lv_prior_pulls_never_last_visited_actions_to_zero():
+    """With lv_prior, Q_lv of an action seen only at revisits moves to 0 (not to the
+    extrapolated value); last-visit samples still train it to their targets."""
+    torch.manual_seed(0)
+    critic = QCritic(feat=4, actions=2, units=16, layers=1, bins=255)
+    opt = torch.optim.Adam(critic.parameters(), lr=3e-3)
+    feat = torch.randn(64, 4)
+    action = torch.nn.functional.one_hot(torch.arange(64) % 2, 2).float()  # a0, a1, a0, ...
+    last = torch.arange(64) % 2 == 0  # action 0 always a last visit, action 1 never
+    lv = torch.where(last, 1.0, 0.8)  # action 1's lv target is never used (masked)
+    for _ in range(300):
+        opt.zero_grad()
+        critic.loss(feat, action, torch.zeros(64), lv, last, 0.0, lv_prior=0.5).mean().backward()
+        opt.step()
+    with torch.no_grad():
+        _, q_lv = critic.q(feat)  # (64, 2)
+    assert q_lv[:, 0].mean() > 0.9
+    assert q_lv[:, 1].abs().mean() < 0.05
+
+
 # ------------------------------------------------------------- replayed windows
 
 
