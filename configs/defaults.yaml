@@ -60,6 +60,7 @@ lvs:
   bootstrap_revisit: true # Count the bootstrap state s_H in revisit detection.
   lv_margin: 0            # Do not train Q_lv from last visits in the final N steps of a window.
   lv_prior: 0.0           # Pull of Q_lv towards 0 at revisit samples (never-last-visit actions).
+  act: actor              # Acting policy: actor (trained on Q) or q (greedy on Q_rv + Q_lv).
   explore: 0.3            # Uniform-random action probability when imagining and acting in training.
 
 train:

@@ -207,6 +207,11 @@ class LVSConfig:
         "Weight of a pull of Q_lv towards 0 at revisit samples: a prior for actions that "
         "are never a last visit (e.g. into a wall); 0 = the paper's masked estimator.",
     )
+    act: str = _opt(
+        "actor",
+        "Acting policy: actor (Dreamer's actor, trained on Q) or q (greedy on Q_rv + Q_lv, "
+        "as the paper's Q-based agents act); lvs.explore is mixed into either.",
+    )
     explore: float = _opt(
         0.3,
         "Probability of a uniformly random action in the behaviour policy, in imagination and "
@@ -221,6 +226,7 @@ class LVSConfig:
             self.revisit,
         )
         _require(self.lv_prior >= 0, "lvs.lv_prior", "must be >= 0", self.lv_prior)
+        _require(self.act in ("actor", "q"), "lvs.act", "must be actor or q", self.act)
         _require(0 <= self.explore <= 1, "lvs.explore", "must lie in [0, 1]", self.explore)
         _require(
             self.source in ("imagination", "replay"),

@@ -363,21 +363,30 @@ class LVSBehavior(nn.Module):
         }
         return {"actor": actor, "critic": critic}, metrics
 
+    def _target_probs(self, feat: torch.Tensor) -> torch.Tensor:
+        """``(..., A)``: the actor's probabilities (``lvs.act=actor``) or the greedy one-hot
+        of ``Q_rv + Q_lv`` (``lvs.act=q``, the paper's Q-based agents)."""
+        if self.lvs.act == "q":
+            q_rv, q_lv = self.critic.q(feat)
+            q = (q_rv + q_lv).float()
+            return torch.nn.functional.one_hot(q.argmax(-1), q.shape[-1]).float()
+        return self.actor.dist(feat).probs
+
     def behaviour_probs(self, feat: torch.Tensor) -> torch.Tensor:
-        """``(..., A)`` action probabilities of the behaviour policy: the actor mixed with
-        ``lvs.explore`` of uniform (the paper's exploration rate), so that every action's
-        ``Q`` keeps being trained. The critic learns this policy's values."""
-        probs = self.actor.dist(feat).probs
+        """``(..., A)`` action probabilities of the behaviour policy: the acting policy
+        mixed with ``lvs.explore`` of uniform (the paper's exploration rate), so that every
+        action's ``Q`` keeps being trained. The critic learns this policy's values."""
+        probs = self._target_probs(feat)
         eps = self.lvs.explore
         return (1 - eps) * probs + eps / probs.shape[-1]
 
     def policy(self, feat: torch.Tensor, greedy: bool = False) -> torch.Tensor:
         """Actions ``(N, A)`` for model features ``(N, F)``: greedy, or sampled from the
         behaviour policy (imagination and training episodes)."""
-        if greedy or not self.lvs.explore:
+        if self.lvs.act == "actor" and (greedy or not self.lvs.explore):
             return self.actor.sample(feat, greedy)
-        probs = self.behaviour_probs(feat)
-        index = torch.distributions.Categorical(probs=probs).sample()
+        probs = self._target_probs(feat) if greedy else self.behaviour_probs(feat)
+        index = probs.argmax(-1) if greedy else torch.distributions.Categorical(probs).sample()
         return torch.nn.functional.one_hot(index, probs.shape[-1]).float()
 
     def values(self, feat: torch.Tensor) -> dict[str, torch.Tensor]:

@@ -315,3 +315,22 @@ def test_explore_must_be_a_probability():
 
     with pytest.raises(ConfigError, match="lvs.explore"):
         LVSConfig(explore=1.5)
+
+
+def test_acting_greedy_on_q():
+    from dreamer_lvs.config import BehaviorConfig, LVSConfig, ModelConfig
+    from dreamer_lvs.lvs import LVSBehavior
+
+    torch.manual_seed(0)
+    model = ModelConfig(units=16, mlp_layers=1, bins=15)
+    beh = LVSBehavior(8, 4, True, model, BehaviorConfig(), LVSConfig(act="q", explore=0.2))
+    feat = torch.randn(5, 8)
+    with torch.no_grad():  # give the critic distinct action values
+        for p in beh.critic.net.parameters():
+            p.normal_(0, 0.5)
+        q_rv, q_lv = beh.critic.q(feat)
+    best = (q_rv + q_lv).argmax(-1)  # (5,)
+    assert torch.equal(beh.policy(feat, greedy=True).argmax(-1), best)
+    probs = beh.behaviour_probs(feat)  # epsilon-greedy on Q
+    expected = 0.8 * torch.nn.functional.one_hot(best, 4).float() + 0.05
+    torch.testing.assert_close(probs, expected)

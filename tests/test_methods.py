@@ -29,6 +29,7 @@ def train(run_cli, logdir, *extra):
         ("lvs", "vector", ["--set", "lvs.revisit=distance", "--set", "lvs.threshold=0.1"]),
         ("lvs", "pixels", ["--set", "lvs.source=replay", "--set", "lvs.revisit=oracle"]),
         ("lvs", "vector", ["--set", "lvs.source=replay"]),
+        ("lvs", "vector", ["--set", "lvs.act=q", "--set", "lvs.lv_prior=0.1"]),
         ("ta", "pixels", []),
         ("ta", "vector", []),
     ],
