@@ -1,4 +1,19 @@
-"""Helpers shared by the world tests."""
+"""Helpers shared by the tests."""
+
+# Training flags of a run that finishes in seconds (tiny model, 16 px, early evaluations).
+TINY = [
+    "--size",
+    "tiny",
+    "--quiet",
+    "--set",
+    "env.image_size=16",
+    "--set",
+    "train.prefill=40",
+    "--set",
+    "train.eval_every=60",
+    "--set",
+    "train.log_every=20",
+]
 
 
 def rollout(env, actions, seed):

@@ -20,6 +20,7 @@ import cv2
 import numpy as np
 import pytest
 import torch
+from helpers import TINY as BASE
 
 from benchmarks import web_screenshot
 from dreamer_lvs import cli, recording
@@ -29,23 +30,7 @@ from dreamer_lvs.trainer import build_agent
 
 rr = pytest.importorskip("rerun")
 
-TINY = [
-    "--size",
-    "tiny",
-    "--quiet",
-    "--set",
-    "env.image_size=16",
-    "--set",
-    "train.prefill=40",
-    "--set",
-    "train.eval_every=60",
-    "--set",
-    "train.log_every=20",
-    "--set",
-    "train.threads=1",
-    "--set",
-    "record.episodes=2",
-]
+TINY = [*BASE, "--set", "train.threads=1", "--set", "record.episodes=2"]
 ROOT = Path(__file__).resolve().parents[1]
 
 

@@ -14,24 +14,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
+from helpers import TINY
 
 from dreamer_lvs.checkpoint import load_checkpoint
 from dreamer_lvs.logger import read_jsonl
 from dreamer_lvs.replay import Replay
-
-TINY = [
-    "--size",
-    "tiny",
-    "--quiet",
-    "--set",
-    "env.image_size=16",
-    "--set",
-    "train.prefill=40",
-    "--set",
-    "train.eval_every=60",
-    "--set",
-    "train.log_every=20",
-]
 
 
 @pytest.fixture(autouse=True)
