@@ -255,7 +255,7 @@ class LVSBehavior(nn.Module):
             both = {p: torch.cat([hidden[p].detach(), last_hidden[p]], 0) for p in hidden}
             q_rv, q_lv = self.critic.q_from_hidden(both)  # (H+1, N, A) each
             q = q_rv + q_lv
-            value = (self.behaviour_probs(feat) * q).sum(-1)  # (H+1, N)
+            value = (self.behaviour_probs(feat, q) * q).sum(-1)  # (H+1, N)
             tg = window_targets(
                 reward.float(),
                 cont.float(),
@@ -318,7 +318,8 @@ class LVSBehavior(nn.Module):
             last_hidden = self.critic.hidden(feat[:, -1:])
             both = {p: torch.cat([hidden[p].detach(), last_hidden[p]], 1) for p in hidden}
             q_rv, q_lv = self.critic.q_from_hidden(both)  # (B, T, A)
-            value = (self.behaviour_probs(feat) * (q_rv + q_lv)).sum(-1)  # (B, T)
+            q = q_rv + q_lv  # (B, T, A)
+            value = (self.behaviour_probs(feat, q) * q).sum(-1)  # (B, T)
             tg = replay_targets(
                 batch["reward"].float(),
                 batch["is_terminal"].bool(),
@@ -363,20 +364,22 @@ class LVSBehavior(nn.Module):
         }
         return {"actor": actor, "critic": critic}, metrics
 
-    def _target_probs(self, feat: torch.Tensor) -> torch.Tensor:
+    def _target_probs(self, feat: torch.Tensor, q: torch.Tensor | None = None) -> torch.Tensor:
         """``(..., A)``: the actor's probabilities (``lvs.act=actor``) or the greedy one-hot
-        of ``Q_rv + Q_lv`` (``lvs.act=q``, the paper's Q-based agents)."""
+        of ``Q_rv + Q_lv`` (``lvs.act=q``, the paper's Q-based agents; ``q`` ``(..., A)``
+        when the caller already has it)."""
         if self.lvs.act == "q":
-            q_rv, q_lv = self.critic.q(feat)
-            q = (q_rv + q_lv).float()
-            return torch.nn.functional.one_hot(q.argmax(-1), q.shape[-1]).float()
+            if q is None:
+                q_rv, q_lv = self.critic.q(feat)
+                q = q_rv + q_lv
+            return torch.nn.functional.one_hot(q.float().argmax(-1), q.shape[-1]).float()
         return self.actor.dist(feat).probs
 
-    def behaviour_probs(self, feat: torch.Tensor) -> torch.Tensor:
+    def behaviour_probs(self, feat: torch.Tensor, q: torch.Tensor | None = None) -> torch.Tensor:
         """``(..., A)`` action probabilities of the behaviour policy: the acting policy
         mixed with ``lvs.explore`` of uniform (the paper's exploration rate), so that every
         action's ``Q`` keeps being trained. The critic learns this policy's values."""
-        probs = self._target_probs(feat)
+        probs = self._target_probs(feat, q)
         eps = self.lvs.explore
         return (1 - eps) * probs + eps / probs.shape[-1]
 
