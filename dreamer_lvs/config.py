@@ -215,7 +215,7 @@ class LVSConfig:
     explore: float = _opt(
         0.3,
         "Probability of a uniformly random action in the behaviour policy, in imagination and "
-        "when acting in training (the paper's exploration rate); 0 = the actor alone.",
+        "when acting in training (the paper's exploration rate); 0 = the acting policy alone.",
     )
 
     def __post_init__(self):
