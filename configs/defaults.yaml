@@ -53,14 +53,14 @@ behavior:
 
 lvs:
   revisit: code           # Same-state test: code (latent codes), distance (latent TV), oracle (needs source replay), off.
-  source: imagination     # Critic targets from imagined windows, or from replayed real windows (replay).
+  source: replay          # Critic targets from replayed real windows, or from imagined windows (imagination).
   threshold: 0.0          # code: largest fraction of differing groups; distance: largest mean TV distance.
   horizon: 0              # Imagination horizon of LVS; 0 = behavior.horizon.
   starts: 512             # Imagination start states per update (of B * T = 1024); 0 = all.
   bootstrap_revisit: true # Count the bootstrap state s_H in revisit detection.
   lv_margin: 0            # Do not train Q_lv from last visits in the final N steps of a window.
-  lv_prior: 0.0           # Pull of Q_lv towards 0 at revisit samples (never-last-visit actions).
-  act: actor              # Acting policy: actor (trained on Q) or q (greedy on Q_rv + Q_lv).
+  lv_prior: 0.1           # Pull of Q_lv towards 0 at revisit samples (never-last-visit actions); 0 = the paper's.
+  act: q                  # Acting policy: q (greedy on Q_rv + Q_lv; no actor trained) or actor (trained on Q).
   explore: 0.3            # Uniform-random action probability when imagining and acting in training.
 
 train:

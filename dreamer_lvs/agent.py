@@ -155,7 +155,9 @@ class Agent(nn.Module):
                 )
             else:
                 ac_losses, ac_metrics = self.behavior.loss(self.wm, start, start_cont)
-        ok &= self._step("actor", ac_losses["actor"], self.behavior.actor.parameters())
+        if ac_losses["actor"] is not None:  # None: the method does not train an actor now
+            ok &= self._step("actor", ac_losses["actor"], self.behavior.actor.parameters())
+        ac_losses = {k: v for k, v in ac_losses.items() if v is not None}
         ok &= self._step("critic", ac_losses["critic"], self.behavior.critic.net.parameters())
         if ok:
             self.behavior.critic.update_slow(self.cfg.behavior.slow_fraction)
@@ -202,30 +204,59 @@ class Agent(nn.Module):
         return self.env_action(action), action, (state, action)
 
     @torch.no_grad()
-    def first_step_actions(self, obs: dict[str, np.ndarray], chunk: int = 256) -> np.ndarray:
-        """``(N,)`` greedy discrete actions for a batch of observations ``(N, ...)``, each
-        seen as the first step of an episode (a fresh model state): the policy "in every
-        state, from that state's observation" that the exact trap analysis needs."""
+    def greedy_actions_along(
+        self,
+        obs: dict[str, np.ndarray],
+        paths: np.ndarray,
+        actions: np.ndarray,
+        ends: np.ndarray,
+        chunk: int = 256,
+    ) -> np.ndarray:
+        """Greedy discrete actions at the ends of observed paths, as the acting loop
+        would take them there (the model state carries the path's history).
+
+        Args:
+            obs: observations ``(M, ...)`` of M distinct states.
+            paths: ``(N, T + 1)`` int, indices into ``obs``: the states of each path.
+            actions: ``(N, T)`` int, the action taken after each step of each path.
+            ends: ``(N,)`` int, the step whose greedy action is returned (0 = the first
+                step of an episode, a fresh model state).
+
+        Returns:
+            ``(N,)`` int greedy actions.
+        """
         if not self.discrete:
-            raise ValueError("first_step_actions needs a discrete action space")
-        n = len(next(iter(obs.values())))
-        out = []
-        for i in range(0, n, chunk):
+            raise ValueError("greedy_actions_along needs a discrete action space")
+        m = len(next(iter(obs.values())))
+        parts = []
+        for i in range(0, m, chunk):
             part = {
                 k: torch.as_tensor(v[i : i + chunk], device=self.device) for k, v in obs.items()
             }
-            m = len(next(iter(part.values())))
-            state, action = (
-                self.wm.rssm.initial(m),
-                torch.zeros(m, self.actions, device=self.device),
-            )
-            first = torch.ones(m, dtype=torch.bool, device=self.device)
             with self.autocast():
-                embed = self.wm.encode(part)
-                state, _ = self.wm.rssm.obs_step(state, action, embed, first, greedy=True)
-                act = self.behavior.policy(self.wm.rssm.feature(state), greedy=True)
-            out.append(act.argmax(-1).cpu().numpy())
-        return np.concatenate(out)
+                parts.append(self.wm.encode(part))
+        embed = torch.cat(parts)  # (M, E)
+        paths = torch.as_tensor(paths, device=self.device).long()  # (N, T+1)
+        actions = torch.as_tensor(actions, device=self.device).long()  # (N, T)
+        ends = torch.as_tensor(ends, device=self.device).long()  # (N,)
+        n = paths.shape[0]
+        state = self.wm.rssm.initial(n)
+        prev = torch.zeros(n, self.actions, device=self.device)
+        out = torch.zeros(n, dtype=torch.long, device=self.device)
+        for t in range(int(ends.max()) + 1 if n else 0):
+            first = torch.full((n,), t == 0, dtype=torch.bool, device=self.device)
+            with self.autocast():
+                state, _ = self.wm.rssm.obs_step(
+                    state, prev, embed[paths[:, t]], first, greedy=True
+                )
+                here = ends == t
+                if here.any():
+                    feat = self.wm.rssm.feature(state)[here]
+                    out[here] = self.behavior.policy(feat, greedy=True).argmax(-1)
+            state = {k: v.float() for k, v in state.items()}
+            if t < actions.shape[1]:
+                prev = F.one_hot(actions[:, t].clamp(min=0), self.actions).float()
+        return out.cpu().numpy()
 
     def env_action(self, action: torch.Tensor):
         """Model action ``(1, A)`` -> an action of the environment's space."""

@@ -181,9 +181,9 @@ class LVSConfig:
         "revisits: a plain Q critic).",
     )
     source: str = _opt(
-        "imagination",
-        "Where the critic's targets come from: imagination (imagined windows) or replay "
-        "(replayed real windows, the paper's Algorithm 1 with bootstraps at window ends).",
+        "replay",
+        "Where the critic's targets come from: replay (replayed real windows, the paper's "
+        "Algorithm 1 with bootstraps at window ends) or imagination (imagined windows).",
     )
     threshold: float = _opt(
         0.0,
@@ -203,14 +203,15 @@ class LVSConfig:
         0, "Do not train Q_lv from last visits in the final N steps of a window (0: train all)."
     )
     lv_prior: float = _opt(
-        0.0,
+        0.1,
         "Weight of a pull of Q_lv towards 0 at revisit samples: a prior for actions that "
         "are never a last visit (e.g. into a wall); 0 = the paper's masked estimator.",
     )
     act: str = _opt(
-        "actor",
-        "Acting policy: actor (Dreamer's actor, trained on Q) or q (greedy on Q_rv + Q_lv, "
-        "as the paper's Q-based agents act); lvs.explore is mixed into either.",
+        "q",
+        "Acting policy: q (greedy on Q_rv + Q_lv, as the paper's Q-based agents act; no "
+        "actor is trained) or actor (Dreamer's actor, trained on Q in imagination); "
+        "lvs.explore is mixed into either.",
     )
     explore: float = _opt(
         0.3,

@@ -266,7 +266,9 @@ class LVSBehavior(nn.Module):
                 lv.lv_margin,
             )
         scale = self.retnorm.update(tg.ret)
-        actor, entropy = self._actor_loss(feat[:-1], q[:-1], scale, weight)
+        actor, entropy = None, None
+        if lv.act == "actor":  # with act=q the actor does not act: nothing to train
+            actor, entropy = self._actor_loss(feat[:-1], q[:-1], scale, weight)
         critic_loss = self.critic.loss(
             feat[:-1],
             action,
@@ -287,9 +289,10 @@ class LVSBehavior(nn.Module):
             "q_rv": q_rv[:-1].gather(-1, taken).mean().detach(),
             "q_lv": q_lv[:-1].gather(-1, taken).mean().detach(),
             "last_visit_fraction": tg.lv_mask.float().mean().detach(),
-            "actor_entropy": entropy.mean().detach(),
             "return_scale": scale.detach(),
         }
+        if entropy is not None:
+            metrics["actor_entropy"] = entropy.mean().detach()
         return {"actor": actor, "critic": critic}, metrics
 
     def _actor_loss(self, feat, q, scale, weight):
@@ -342,26 +345,31 @@ class LVSBehavior(nn.Module):
         )
         critic = (tg.trained.float() * critic_loss).sum() / tg.trained.sum().clamp(min=1)
         scale = self.retnorm.update(tg.ret[tg.trained] if tg.trained.any() else tg.ret)
-        # The actor in imagination, on the critic's Q (no targets needed there).
-        ifeat, _, reward, _, weight, _ = self.imagine(wm, start, start_cont)
-        with torch.no_grad():
-            q_rv_i, q_lv_i = self.critic.q(ifeat[:-1])
-            q = q_rv_i + q_lv_i  # (H, N, A)
-        actor, entropy = self._actor_loss(ifeat[:-1], q, scale, weight)
         taken = action.argmax(-1, keepdim=True)
         trained = tg.trained.float()
         metrics = {
             "imag_return": tg.ret.mean().detach(),
-            "imag_reward": ((weight * reward).sum() / weight.sum().clamp(min=1e-6)).detach(),
             "value": value.mean().detach(),
             "q_rv": (q_rv[:, :-1].gather(-1, taken).squeeze(-1) * trained).sum()
             / trained.sum().clamp(min=1),
             "q_lv": (q_lv[:, :-1].gather(-1, taken).squeeze(-1) * trained).sum()
             / trained.sum().clamp(min=1),
             "last_visit_fraction": tg.lv_mask.float().sum() / trained.sum().clamp(min=1),
-            "actor_entropy": entropy.mean().detach(),
             "return_scale": scale.detach(),
         }
+        actor = None
+        if lv.act == "actor":
+            # The actor in imagination, on the critic's Q (no targets needed there). With
+            # act=q nothing imagines: the critic learns from the replay, and Q acts.
+            ifeat, _, reward, _, weight, _ = self.imagine(wm, start, start_cont)
+            with torch.no_grad():
+                q_rv_i, q_lv_i = self.critic.q(ifeat[:-1])
+                q_i = q_rv_i + q_lv_i  # (H, N, A)
+            actor, entropy = self._actor_loss(ifeat[:-1], q_i, scale, weight)
+            metrics["actor_entropy"] = entropy.mean().detach()
+            metrics["imag_reward"] = (
+                (weight * reward).sum() / weight.sum().clamp(min=1e-6)
+            ).detach()
         return {"actor": actor, "critic": critic}, metrics
 
     def _target_probs(self, feat: torch.Tensor, q: torch.Tensor | None = None) -> torch.Tensor:

@@ -64,6 +64,45 @@ def policy_graph(
     return adjacency.astype(bool).tocsr(), reachable
 
 
+def shortest_paths(
+    P: np.ndarray, start: int, terminal: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Breadth-first tree of shortest paths from ``start`` along each action's most likely
+    successor (the intended move), not expanding terminal states.
+
+    Args:
+        P: ``(S, A, S)`` transition probabilities.
+        start: the root state.
+        terminal: ``(S,)`` bool.
+
+    Returns:
+        parent: ``(S,)`` int, the state before each state on its path (-1 at the root and
+            at unreached states).
+        action: ``(S,)`` int, the action taken in ``parent`` (-1 where no parent).
+        depth: ``(S,)`` int, the path length (0 at the root, -1 where unreached).
+    """
+    num_states = P.shape[0]
+    intended = P.argmax(-1)  # (S, A): most likely successor of each action
+    moves = P.max(-1) > 0  # (S, A): terminal rows are all zero
+    parent = np.full(num_states, -1)
+    action = np.full(num_states, -1)
+    depth = np.full(num_states, -1)
+    depth[start] = 0
+    frontier = [start]
+    while frontier:
+        nxt = []
+        for s in frontier:
+            if terminal[s] and s != start:
+                continue
+            for a in np.flatnonzero(moves[s]):
+                t = int(intended[s, a])
+                if depth[t] < 0:
+                    depth[t], parent[t], action[t] = depth[s] + 1, s, a
+                    nxt.append(t)
+        frontier = nxt
+    return parent, action, depth
+
+
 def find_traps(
     P: np.ndarray, policy: np.ndarray, terminal: np.ndarray, start: int | None = None
 ) -> TrapReport:

@@ -296,7 +296,7 @@ def test_behaviour_policy_mixes_the_actor_with_uniform_exploration():
 
     torch.manual_seed(0)
     model = ModelConfig(units=16, mlp_layers=1, bins=15)
-    beh = LVSBehavior(8, 4, True, model, BehaviorConfig(), LVSConfig(explore=0.4))
+    beh = LVSBehavior(8, 4, True, model, BehaviorConfig(), LVSConfig(act="actor", explore=0.4))
     feat = torch.randn(3, 8)
     actor = beh.actor.dist(feat).probs
     probs = beh.behaviour_probs(feat)  # (3, 4)
@@ -306,7 +306,7 @@ def test_behaviour_policy_mixes_the_actor_with_uniform_exploration():
     assert torch.equal(beh.policy(feat, greedy=True).argmax(-1), actor.argmax(-1))
     many = beh.policy(feat[:1].expand(20000, 8)).mean(0)  # (4,) empirical frequencies
     torch.testing.assert_close(many, probs[0], atol=0.02, rtol=0)
-    plain = LVSBehavior(8, 4, True, model, BehaviorConfig(), LVSConfig(explore=0.0))
+    plain = LVSBehavior(8, 4, True, model, BehaviorConfig(), LVSConfig(act="actor", explore=0.0))
     torch.testing.assert_close(plain.behaviour_probs(feat), plain.actor.dist(feat).probs)
 
 

@@ -28,8 +28,9 @@ def train(run_cli, logdir, *extra):
         ("lvs", "vector", ["--set", "lvs.revisit=off"]),
         ("lvs", "vector", ["--set", "lvs.revisit=distance", "--set", "lvs.threshold=0.1"]),
         ("lvs", "pixels", ["--set", "lvs.source=replay", "--set", "lvs.revisit=oracle"]),
-        ("lvs", "vector", ["--set", "lvs.source=replay"]),
-        ("lvs", "vector", ["--set", "lvs.act=q", "--set", "lvs.lv_prior=0.1"]),
+        ("lvs", "vector", ["--set", "lvs.act=actor"]),
+        ("lvs", "vector", ["--set", "lvs.source=imagination", "--set", "lvs.act=actor"]),
+        ("lvs", "vector", ["--set", "lvs.source=imagination", "--set", "lvs.lv_prior=0"]),
         ("ta", "pixels", []),
         ("ta", "vector", []),
     ],
@@ -129,10 +130,59 @@ def test_greedy_grid_policy_covers_every_state(tmp_path):
     assert set(policy.tolist()) <= {0, 1, 2, 3}
 
 
+@pytest.mark.parametrize("method", ["dreamer", "lvs"])
+def test_greedy_actions_along_paths_match_the_acting_loop(method):
+    """The trap analysis reads each state's action after a path from the start, with the
+    model state the acting loop would have there."""
+    from dreamer_lvs.trainer import build_agent
+
+    cfg = load_config(
+        [Path(__file__).parents[1] / "configs" / "size" / "tiny.yaml"],
+        ["env.obs=vector", f"train.method={method}"],
+    )
+    torch.manual_seed(0)
+    env = make_env(cfg)
+    agent = build_agent(cfg, env, torch.device("cpu"))
+    agent.eval()
+    base, model = env.unwrapped, env.unwrapped.model()
+    obs = {"vector": np.stack([base.observe(s) for s in model.states]).astype(np.float32)}
+    rng = np.random.default_rng(0)
+    paths = rng.integers(0, model.num_states, (5, 4))  # (N, T+1): any state sequences
+    actions = rng.integers(0, 4, (5, 3))
+    ends = np.array([0, 1, 2, 3, 3])
+    got = agent.greedy_actions_along(obs, paths, actions, ends)
+    for n in range(5):
+        carry = agent.initial_carry()
+        for t in range(ends[n] + 1):
+            action, _, (state, _) = agent.act(
+                {"vector": obs["vector"][paths[n, t]]}, t == 0, carry, greedy=True
+            )
+            if t < ends[n]:  # the path's action, not the agent's, led to the next state
+                forced = torch.nn.functional.one_hot(torch.tensor([actions[n, t]]), 4).float()
+                carry = (state, forced)
+        assert got[n] == action, n
+
+
+@pytest.mark.parametrize("act,trained", [("q", False), ("actor", True)])
+def test_acting_on_q_trains_no_actor(run_cli, tmp_path, act, trained):
+    from dreamer_lvs.checkpoint import FILENAME, load_checkpoint
+
+    run_dir = train(
+        run_cli, tmp_path / "logs", "--method", "lvs", "--obs", "vector", "--steps", "80",
+        "--set", f"lvs.act={act}",
+    )  # fmt: skip
+    data = load_checkpoint(run_dir / FILENAME)
+    assert bool(data["optimisers"]["actor"]["state"]) == trained
+    assert data["optimisers"]["critic"]["state"]  # the critic learns either way
+    metrics = read_jsonl(run_dir / "metrics.jsonl")
+    assert any("loss/critic" in m for m in metrics)
+    assert any("loss/actor" in m for m in metrics) == trained
+
+
 def test_oracle_revisits_need_replayed_windows(run_cli, tmp_path):
     code, _, err = run_cli(
         ["train", "--env", "cliff", "--method", "lvs", "--logdir", str(tmp_path / "logs"),
-         *TINY, "--set", "lvs.revisit=oracle"]
+         *TINY, "--set", "lvs.revisit=oracle", "--set", "lvs.source=imagination"]
     )  # fmt: skip
     assert code == 2 and "lvs.source=replay" in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "logs").exists()
@@ -141,7 +191,7 @@ def test_oracle_revisits_need_replayed_windows(run_cli, tmp_path):
 def test_oracle_run_stores_revisit_keys_in_replay(run_cli, tmp_path):
     run_dir = train(
         run_cli, tmp_path / "logs", "--method", "lvs", "--obs", "vector", "--steps", "80",
-        "--set", "lvs.source=replay", "--set", "lvs.revisit=oracle",
+        "--set", "lvs.revisit=oracle",
     )  # fmt: skip
     chunk = np.load(sorted((run_dir / "replay").glob("chunk-*.npz"))[0])
     assert chunk["revisit"].dtype == np.int64 and len(np.unique(chunk["revisit"])) > 1

@@ -174,3 +174,37 @@ def test_no_repeated_end_state():
 @pytest.mark.parametrize("keys", [[], ["A"]])
 def test_degenerate_episodes(keys):
     assert detect_cycle(keys, [], truncated=True) is None
+
+
+def test_shortest_paths_on_the_cliff_model():
+    from dreamer_lvs.traps import shortest_paths
+    from worlds.grid import CliffWalking
+
+    model = CliffWalking(obs="vector").model()
+    parent, action, depth = shortest_paths(model.P, model.start, model.terminal)
+    start = model.states[model.start]
+    assert depth[model.start] == 0 and parent[model.start] == -1
+    # (8, 6), the cliff cell under the goal, has only terminal neighbours.
+    assert depth[model.index[(8, 6)]] == -1
+    for i, s in enumerate(model.states):
+        if i == model.start or s == (8, 6):
+            continue
+        p = parent[i]
+        assert depth[i] == depth[p] + 1
+        assert model.P[p, action[i]].argmax() == i  # the intended move leads there
+        assert not model.terminal[p]  # paths never pass through a goal or a cliff cell
+    # An open 4-connected map with the start in a corner: path lengths are the
+    # Manhattan distances (cliff cells and the goal included).
+    for i, s in enumerate(model.states):
+        if s != (8, 6):
+            assert depth[i] == abs(s[0] - start[0]) + abs(s[1] - start[1]), s
+
+
+def test_shortest_paths_do_not_expand_terminal_states():
+    from dreamer_lvs.traps import shortest_paths
+
+    # 0 -> 1 (terminal) -> 2: state 2 is reachable only through the terminal state.
+    P = mdp(3, {(0, 0): {1: 1.0}, (0, 1): {0: 1.0}, (1, 0): {2: 1.0}, (1, 1): {1: 1.0}})
+    parent, action, depth = shortest_paths(P, 0, np.array([False, True, False]))
+    assert depth.tolist() == [0, 1, -1]
+    assert parent.tolist() == [-1, 0, -1] and action.tolist() == [-1, 0, -1]
