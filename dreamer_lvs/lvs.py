@@ -10,9 +10,11 @@ n-step return to the window end ``G_t = r_{t+1} + gamma c_{t+1} G_{t+1}``,
 revisits are detected among the window's states (optionally including ``s_H``) from the
 world model's latents (``revisit.py``).
 
-The critic is dual (``Q_rv``, ``Q_lv`` per discrete action); the actor follows
-``Q = Q_rv + Q_lv`` over all actions, normalised like Dreamer's advantages, with
-Dreamer's entropy bonus.
+The critic is dual (``Q_rv``, ``Q_lv`` per discrete action). By default
+(``lvs.source=replay``, ``lvs.act=q``) it learns from the replayed real windows
+(:func:`replay_targets`) and the agent acts epsilon-greedy on ``Q = Q_rv + Q_lv``; with
+``lvs.act=actor`` Dreamer's actor follows ``Q`` over all actions in imagination,
+normalised like Dreamer's advantages, with Dreamer's entropy bonus.
 
 Shape legend: H horizon, N start states, F feature, A actions, S latent groups,
 K classes.
@@ -191,7 +193,7 @@ def replay_targets(
 
 
 class LVSBehavior(nn.Module):
-    """Dreamer's actor with LVS's dual critic, trained in imagination.
+    """LVS's dual critic, acting greedy on it (``lvs.act=q``) or through Dreamer's actor.
 
     Args:
         feat: RSSM feature size F.
