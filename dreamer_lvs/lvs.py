@@ -267,9 +267,9 @@ class LVSBehavior(nn.Module):
                 lv.bootstrap_revisit,
                 lv.lv_margin,
             )
-        scale = self.retnorm.update(tg.ret)
         actor, entropy = None, None
         if lv.act == "actor":  # with act=q the actor does not act: nothing to train
+            scale = self.retnorm.update(tg.ret)  # the actor's return normalisation
             actor, entropy = self._actor_loss(feat[:-1], q[:-1], scale, weight)
         critic_loss = self.critic.loss(
             feat[:-1],
@@ -291,10 +291,10 @@ class LVSBehavior(nn.Module):
             "q_rv": q_rv[:-1].gather(-1, taken).mean().detach(),
             "q_lv": q_lv[:-1].gather(-1, taken).mean().detach(),
             "last_visit_fraction": tg.lv_mask.float().mean().detach(),
-            "return_scale": scale.detach(),
         }
         if entropy is not None:
             metrics["actor_entropy"] = entropy.mean().detach()
+            metrics["return_scale"] = scale.detach()
         return {"actor": actor, "critic": critic}, metrics
 
     def _actor_loss(self, feat, q, scale, weight):
@@ -346,7 +346,6 @@ class LVSBehavior(nn.Module):
             lv_prior=lv.lv_prior,
         )
         critic = (tg.trained.float() * critic_loss).sum() / tg.trained.sum().clamp(min=1)
-        scale = self.retnorm.update(tg.ret[tg.trained] if tg.trained.any() else tg.ret)
         taken = action.argmax(-1, keepdim=True)
         trained = tg.trained.float()
         metrics = {
@@ -357,18 +356,19 @@ class LVSBehavior(nn.Module):
             "q_lv": (q_lv[:, :-1].gather(-1, taken).squeeze(-1) * trained).sum()
             / trained.sum().clamp(min=1),
             "last_visit_fraction": tg.lv_mask.float().sum() / trained.sum().clamp(min=1),
-            "return_scale": scale.detach(),
         }
         actor = None
         if lv.act == "actor":
             # The actor in imagination, on the critic's Q (no targets needed there). With
             # act=q nothing imagines: the critic learns from the replay, and Q acts.
+            scale = self.retnorm.update(tg.ret[tg.trained] if tg.trained.any() else tg.ret)
             ifeat, _, reward, _, weight, _ = self.imagine(wm, start, start_cont)
             with torch.no_grad():
                 q_rv_i, q_lv_i = self.critic.q(ifeat[:-1])
                 q_i = q_rv_i + q_lv_i  # (H, N, A)
             actor, entropy = self._actor_loss(ifeat[:-1], q_i, scale, weight)
             metrics["actor_entropy"] = entropy.mean().detach()
+            metrics["return_scale"] = scale.detach()
             metrics["imag_reward"] = (
                 (weight * reward).sum() / weight.sum().clamp(min=1e-6)
             ).detach()
