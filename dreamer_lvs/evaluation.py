@@ -1,12 +1,13 @@
 """Greedy evaluation of a Dreamer-family agent: returns, traps, cycles, values at the
 start state, and the latent revisit detector scored against the world's oracle keys.
 
-- Grid worlds (an exact model): the agent's greedy action in every state, reached from
-  the start along a shortest path (``greedy_grid_policy``), goes through the exact trap analysis
-  of Definition 2 (``traps.find_traps``): ``trap_states`` is the number of states inside
-  transient traps of that policy. ``ta``'s policy depends on the time, so its policy graph
-  over positions is not defined; as for the tabular agents its trap flag comes from the
-  cycle detector and ``trap_states`` is None.
+- Grid worlds (an exact model): the agent's greedy action in every state, read at the end
+  of the path its own greedy policy takes there from the start (``greedy_grid_policy``),
+  goes through the exact trap analysis of Definition 2 (``traps.find_traps``):
+  ``trap_states`` is the number of states inside transient traps of that policy.
+  ``ta``'s policy depends on the time, so its policy graph over positions is not
+  defined; as for the tabular agents its trap flag comes from the cycle detector and
+  ``trap_states`` is None.
 - Every world: ``cycle_rate``, the fraction of greedy episodes that end in a closed
   cycle (``traps.detect_cycle`` on the ``revisit_key`` sequence).
 - ``revisit_precision`` / ``revisit_recall``: over all pairs of steps of the evaluation
@@ -22,7 +23,7 @@ import numpy as np
 import torch
 
 from dreamer_lvs.revisit import LATENT_MODES, PairCounts, key_id, same_state
-from dreamer_lvs.traps import detect_cycle, find_traps, shortest_paths
+from dreamer_lvs.traps import detect_cycle, find_traps, paths_to, policy_paths, shortest_paths
 from dreamer_lvs.world_model import ObsSpec
 
 
@@ -69,12 +70,14 @@ def greedy_grid_policy(agent, env) -> np.ndarray | None:
     None for worlds without an exact model.
 
     The agent's model state carries the episode's history, so "its action in a state"
-    needs a history that leads there: each state is reached from the start along a
-    shortest path of intended moves (``traps.shortest_paths``), its observations fed
-    through the model as in a real episode, and the action read at the end. A state seen
-    alone, as a fresh model state, is a first step of an episode, which only ever
-    happens at the start: out of distribution elsewhere. States no path reaches get that
-    first-step action.
+    needs a history that leads there, fed through the model as in a real episode:
+    - the states the greedy policy reaches from the start are read at the end of the first
+      path the policy itself takes to them, slips included (``traps.policy_paths``), so a
+      state on the agent's route is read with the history the agent brings to it;
+    - every other state (off the policy's graph, so outside the trap analysis, but drawn
+      on the recordings' policy map) along a shortest path of intended moves from the start
+      (``traps.shortest_paths``); a state no path reaches gets its first-step action (a
+      fresh model state, which only the start ever has in an episode).
     """
     base = env.unwrapped
     if not hasattr(base, "model") or not hasattr(base, "observe"):
@@ -83,18 +86,16 @@ def greedy_grid_policy(agent, env) -> np.ndarray | None:
     spec = ObsSpec.from_space(env.observation_space)
     obs = [spec.split(base.observe(s)) for s in model.states]
     batch = {k: np.stack([o[k] for o in obs]) for k in obs[0]}
-    parent, action, depth = shortest_paths(model.P, model.start, model.terminal)
-    n = model.num_states
-    ends = np.maximum(depth, 0)  # (S,)
-    paths = np.zeros((n, ends.max() + 1), dtype=np.int64)  # (S, T+1) state indices
-    acts = np.zeros((n, max(ends.max(), 1)), dtype=np.int64)  # (S, T)
-    for s in range(n):
-        node = s
-        for t in range(ends[s], 0, -1):
-            paths[s, t], acts[s, t - 1] = node, action[node]
-            node = parent[node]
-        paths[s, 0] = node  # the start (or s itself when unreached)
-    return agent.greedy_actions_along(batch, paths, acts, ends)
+
+    def greedy(paths, acts, ends):
+        return agent.greedy_actions_along(batch, paths, acts, ends)
+
+    *_, policy = policy_paths(model.P, model.start, model.terminal, greedy)
+    rest = np.flatnonzero(policy < 0)
+    if len(rest):
+        tree = shortest_paths(model.P, model.start, model.terminal)
+        policy[rest] = greedy(*paths_to(*tree, rest))
+    return policy
 
 
 def evaluate(agent, env, episodes: int, seed: int, cfg=None) -> dict[str, Any]:

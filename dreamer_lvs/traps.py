@@ -103,6 +103,79 @@ def shortest_paths(
     return parent, action, depth
 
 
+def paths_to(parent: np.ndarray, action: np.ndarray, depth: np.ndarray, states) -> tuple:
+    """The paths of a breadth-first tree (``shortest_paths``, ``policy_paths``) to ``states``.
+
+    Returns:
+        paths: ``(N, T + 1)`` int, the states of each path from the root, padded with 0.
+        actions: ``(N, T)`` int, the action taken after each step, padded with 0.
+        ends: ``(N,)`` int, each path's length (0 for the root and for unreached states,
+            whose path is the state alone).
+    """
+    states = np.asarray(states, dtype=np.int64)
+    ends = np.maximum(depth[states], 0)  # (N,)
+    horizon = int(ends.max()) if len(states) else 0
+    paths = np.zeros((len(states), horizon + 1), dtype=np.int64)
+    acts = np.zeros((len(states), max(horizon, 1)), dtype=np.int64)
+    for i, s in enumerate(states):
+        node = int(s)
+        for t in range(ends[i], 0, -1):
+            paths[i, t], acts[i, t - 1] = node, action[node]
+            node = int(parent[node])
+        paths[i, 0] = node
+    return paths, acts, ends
+
+
+def policy_paths(
+    P: np.ndarray, start: int, terminal: np.ndarray, greedy
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Breadth-first tree of the states a policy with memory reaches from ``start``.
+
+    The policy's action in a state depends on the path that led there, so each state is
+    read once, at the end of the first path the policy itself takes to it: level by
+    level, ``greedy`` gives the action at the end of every frontier path, and every
+    successor that action can have (slips included) not yet reached joins the next level,
+    through the most probable of its same-length paths. Terminal states are not expanded.
+
+    Args:
+        P: ``(S, A, S)`` transition probabilities.
+        start: the root state.
+        terminal: ``(S,)`` bool.
+        greedy: ``greedy(paths (N, T+1), actions (N, T), ends (N,)) -> (N,)`` actions at
+            the path ends (``Agent.greedy_actions_along`` with the observations bound).
+
+    Returns:
+        parent, action, depth: as :func:`shortest_paths`, over the reached states.
+        policy: ``(S,)`` int, the action read at each reached non-terminal state; -1
+            at terminal and unreached states.
+    """
+    num_states = P.shape[0]
+    parent = np.full(num_states, -1)
+    action = np.full(num_states, -1)
+    depth = np.full(num_states, -1)
+    policy = np.full(num_states, -1)
+    prob = np.zeros(num_states)  # probability of each state's path under its actions
+    depth[start], prob[start] = 0, 1.0
+    frontier = [start]
+    while frontier:
+        open_ = [s for s in frontier if not (terminal[s] and s != start)]
+        if not open_:
+            break
+        acts = np.asarray(greedy(*paths_to(parent, action, depth, open_)), dtype=np.int64)
+        best: dict[int, float] = {}
+        for s, a in zip(open_, acts, strict=True):
+            policy[s] = a
+            for t in np.flatnonzero(P[s, a] > 0):
+                t, p = int(t), prob[s] * float(P[s, a, t])
+                if depth[t] >= 0 and t not in best:
+                    continue  # reached at an earlier level
+                if p > best.get(t, -1.0):
+                    best[t] = p
+                    depth[t], parent[t], action[t], prob[t] = depth[s] + 1, s, a, p
+        frontier = sorted(best)
+    return parent, action, depth, policy
+
+
 def find_traps(
     P: np.ndarray, policy: np.ndarray, terminal: np.ndarray, start: int | None = None
 ) -> TrapReport:

@@ -208,3 +208,76 @@ def test_shortest_paths_do_not_expand_terminal_states():
     parent, action, depth = shortest_paths(P, 0, np.array([False, True, False]))
     assert depth.tolist() == [0, 1, -1]
     assert parent.tolist() == [-1, 0, -1] and action.tolist() == [-1, 0, -1]
+
+
+def memoryless(policy):
+    """``policy_paths``' callback for a policy without memory: the action of the path's end."""
+    return lambda paths, acts, ends: policy[paths[np.arange(len(ends)), ends]]
+
+
+def test_policy_paths_of_a_memoryless_policy_cover_its_policy_graph():
+    from dreamer_lvs.traps import policy_paths
+    from worlds.grid import CliffWalking
+
+    model = CliffWalking(obs="vector").model()
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        pol = rng.integers(0, 4, model.num_states)
+        parent, action, depth, read = policy_paths(
+            model.P, model.start, model.terminal, memoryless(pol)
+        )
+        _, reachable = policy_graph(model.P, pol, model.start)
+        assert ((depth >= 0) == reachable).all()
+        inner = reachable & ~model.terminal
+        assert (read[inner] == pol[inner]).all() and (read[~inner] == -1).all()
+        for s in np.flatnonzero(reachable):
+            if s != model.start:  # each tree edge is a move the policy can make
+                assert action[s] == pol[parent[s]] and model.P[parent[s], action[s], s] > 0
+
+
+# 0 -a0-> 2 and 0 -a1-> 1 -> 2; at 2, a0 reaches the goal 3 and a1 goes back to 0.
+MEMORY = mdp(
+    4,
+    {(0, 0): {2: 1}, (0, 1): {1: 1}, (1, 0): {2: 1}, (1, 1): {2: 1},
+     (2, 0): {3: 1}, (2, 1): {0: 1}},
+)  # fmt: skip
+MEMORY_TERMINAL = np.array([False, False, False, True])
+
+
+def test_policy_paths_read_a_state_with_the_policys_own_history():
+    """A policy that leaves 2 for the goal when it came through 1 (its own route), and
+    goes back when it came straight from 0 (the shortest path): read along the shortest
+    path, 0 -> 1 -> 2 -> 0 is a trap; read along its own route, there is none."""
+    from dreamer_lvs.traps import paths_to, policy_paths, shortest_paths
+
+    def greedy(paths, acts, ends):
+        out = []
+        for path, end in zip(paths, ends, strict=True):
+            s = path[end]
+            if s == 2:
+                out.append(0 if end >= 1 and path[end - 1] == 1 else 1)
+            else:
+                out.append({0: 1, 1: 0}[int(s)])
+        return np.array(out)
+
+    parent, action, depth, read = policy_paths(MEMORY, 0, MEMORY_TERMINAL, greedy)
+    assert depth.tolist() == [0, 1, 2, 3] and parent.tolist() == [-1, 0, 1, 2]
+    assert read.tolist() == [1, 0, 0, -1]
+    assert not find_traps(MEMORY, np.maximum(read, 0), MEMORY_TERMINAL, 0).traps
+
+    states = np.arange(3)
+    by_shortest = greedy(*paths_to(*shortest_paths(MEMORY, 0, MEMORY_TERMINAL), states))
+    assert by_shortest.tolist() == [1, 0, 1]
+    report = find_traps(MEMORY, np.append(by_shortest, 0), MEMORY_TERMINAL, 0)
+    assert report.transient_states == frozenset({0, 1, 2})
+
+
+def test_policy_paths_take_the_most_probable_path_among_equals():
+    from dreamer_lvs.traps import policy_paths
+
+    # 0 slips to 1 (p 0.1) or moves to 2 (p 0.9); both lead on to 3.
+    P = mdp(4, {(0, 0): {1: 0.1, 2: 0.9}, (1, 0): {3: 1}, (2, 0): {3: 1}})
+    parent, action, depth, read = policy_paths(
+        P, 0, np.array([False, False, False, True]), memoryless(np.zeros(4, dtype=int))
+    )
+    assert depth.tolist() == [0, 1, 1, 2] and parent[3] == 2
