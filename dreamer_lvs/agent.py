@@ -171,6 +171,11 @@ class Agent(nn.Module):
         result["update_ok"] = float(ok)
         return result
 
+    def set_step(self, step: int) -> None:
+        """Tell the behaviour the env step, for its schedules (LVS exploration)."""
+        if hasattr(self.behavior, "set_step"):
+            self.behavior.set_step(step)
+
     # ---------------------------------------------------------------- acting
 
     def initial_carry(self) -> tuple[State, torch.Tensor]:

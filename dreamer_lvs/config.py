@@ -218,6 +218,14 @@ class LVSConfig:
         "Probability of a uniformly random action in the behaviour policy, in imagination and "
         "when acting in training (the paper's exploration rate); 0 = the acting policy alone.",
     )
+    explore_final: float = _opt(
+        0.3,
+        "Exploration rate reached at env step lvs.explore_steps, linearly from lvs.explore "
+        "(and kept after it); with lvs.explore_steps 0 the rate stays lvs.explore.",
+    )
+    explore_steps: int = _opt(
+        0, "Env steps of the linear decay from lvs.explore to lvs.explore_final (0: none)."
+    )
 
     def __post_init__(self):
         _require(
@@ -229,6 +237,13 @@ class LVSConfig:
         _require(self.lv_prior >= 0, "lvs.lv_prior", "must be >= 0", self.lv_prior)
         _require(self.act in ("actor", "q"), "lvs.act", "must be actor or q", self.act)
         _require(0 <= self.explore <= 1, "lvs.explore", "must lie in [0, 1]", self.explore)
+        _require(
+            0 <= self.explore_final <= 1,
+            "lvs.explore_final",
+            "must lie in [0, 1]",
+            self.explore_final,
+        )
+        _require(self.explore_steps >= 0, "lvs.explore_steps", "must be >= 0", self.explore_steps)
         _require(
             self.source in ("imagination", "replay"),
             "lvs.source",

@@ -192,6 +192,14 @@ def replay_targets(
     return ReplayTargets(ret, rv[:, :-1], lv, last, moves, last_index[:, :-1])
 
 
+def explore_rate(initial: float, final: float, steps: int, step: int) -> float:
+    """The behaviour's exploration rate at env step ``step``: ``initial`` decayed linearly
+    to ``final`` over ``steps`` env steps, then ``final``; ``initial`` when ``steps`` is 0."""
+    if steps <= 0:
+        return initial
+    return initial + (final - initial) * min(1.0, max(step, 0) / steps)
+
+
 class LVSBehavior(nn.Module):
     """LVS's dual critic, acting greedy on it (``lvs.act=q``) or through Dreamer's actor.
 
@@ -214,6 +222,12 @@ class LVSBehavior(nn.Module):
         self.actor = Actor(feat, actions, True, units, layers, model_cfg.unimix)
         self.critic = QCritic(feat, actions, units, layers, model_cfg.bins)
         self.retnorm = ReturnNorm(cfg.retnorm_decay)
+        self.explore = lvs_cfg.explore  # the current rate: set_step follows the schedule
+
+    def set_step(self, step: int) -> None:
+        """Follow the exploration schedule (``lvs.explore`` -> ``lvs.explore_final``)."""
+        lv = self.lvs
+        self.explore = explore_rate(lv.explore, lv.explore_final, lv.explore_steps, step)
 
     @property
     def horizon(self) -> int:
@@ -387,16 +401,17 @@ class LVSBehavior(nn.Module):
 
     def behaviour_probs(self, feat: torch.Tensor, q: torch.Tensor | None = None) -> torch.Tensor:
         """``(..., A)`` action probabilities of the behaviour policy: the acting policy
-        mixed with ``lvs.explore`` of uniform (the paper's exploration rate), so that every
-        action's ``Q`` keeps being trained. The critic learns this policy's values."""
+        mixed with the exploration rate of uniform (``lvs.explore``, the paper's rate, or
+        its schedule), so that every action's ``Q`` keeps being trained. The critic learns
+        this policy's values."""
         probs = self._target_probs(feat, q)
-        eps = self.lvs.explore
+        eps = self.explore
         return (1 - eps) * probs + eps / probs.shape[-1]
 
     def policy(self, feat: torch.Tensor, greedy: bool = False) -> torch.Tensor:
         """Actions ``(N, A)`` for model features ``(N, F)``: greedy, or sampled from the
         behaviour policy (imagination and training episodes)."""
-        if self.lvs.act == "actor" and (greedy or not self.lvs.explore):
+        if self.lvs.act == "actor" and (greedy or not self.explore):
             return self.actor.sample(feat, greedy)
         probs = self._target_probs(feat) if greedy else self.behaviour_probs(feat)
         index = probs.argmax(-1) if greedy else torch.distributions.Categorical(probs).sample()

@@ -206,6 +206,7 @@ class Trainer:
         try:
             self._reset()  # on resume the interrupted episode is dropped
             while c.env_steps < t.steps and not self.stop_requested:
+                self.agent.set_step(c.env_steps)  # schedules (LVS exploration)
                 self._collect_step()
                 # Train: train_ratio / (B * T) updates per environment step.
                 if c.env_steps >= t.prefill and len(self.replay) >= t.length:
@@ -369,6 +370,8 @@ class Trainer:
             "replay_steps": self.replay.steps,
         }
         record.update(self.logger.means())
+        if hasattr(self.agent.behavior, "explore"):
+            record["explore"] = float(self.agent.behavior.explore)
         self.logger.write("metrics", record, step=c.env_steps)
         return c.env_steps, c.updates, now
 

@@ -310,11 +310,36 @@ def test_behaviour_policy_mixes_the_actor_with_uniform_exploration():
     torch.testing.assert_close(plain.behaviour_probs(feat), plain.actor.dist(feat).probs)
 
 
+def test_explore_rate_decays_linearly_then_stays():
+    from dreamer_lvs.config import BehaviorConfig, LVSConfig, ModelConfig
+    from dreamer_lvs.lvs import LVSBehavior, explore_rate
+
+    assert explore_rate(0.3, 0.05, 0, 10_000) == 0.3  # no schedule
+    assert explore_rate(0.3, 0.05, 1000, 0) == 0.3
+    assert explore_rate(0.3, 0.05, 1000, 500) == pytest.approx(0.175)
+    assert explore_rate(0.3, 0.05, 1000, 1000) == pytest.approx(0.05)
+    assert explore_rate(0.3, 0.05, 1000, 5000) == pytest.approx(0.05)
+    lv = LVSConfig(act="q", explore=0.4, explore_final=0.0, explore_steps=100)
+    model = ModelConfig(units=16, mlp_layers=1, bins=15)
+    beh = LVSBehavior(8, 4, True, model, BehaviorConfig(), lv)
+    feat = torch.randn(3, 8)
+    greedy = beh.policy(feat, greedy=True)  # (3, 4) one-hot
+    torch.testing.assert_close(beh.behaviour_probs(feat), 0.6 * greedy + 0.1)
+    beh.set_step(50)
+    torch.testing.assert_close(beh.behaviour_probs(feat), 0.8 * greedy + 0.05)
+    beh.set_step(100)
+    torch.testing.assert_close(beh.behaviour_probs(feat), greedy)
+
+
 def test_explore_must_be_a_probability():
     from dreamer_lvs.config import ConfigError, LVSConfig
 
     with pytest.raises(ConfigError, match="lvs.explore"):
         LVSConfig(explore=1.5)
+    with pytest.raises(ConfigError, match="lvs.explore_final"):
+        LVSConfig(explore_final=-0.1)
+    with pytest.raises(ConfigError, match="lvs.explore_steps"):
+        LVSConfig(explore_steps=-1)
 
 
 def test_acting_greedy_on_q():

@@ -60,6 +60,18 @@ def test_each_method_runs_end_to_end(run_cli, tmp_path, method, obs, extra):
         assert isinstance(last["start_v"], float)
 
 
+def test_lvs_exploration_follows_its_schedule_in_training(run_cli, tmp_path):
+    run_dir = train(
+        run_cli, tmp_path / "logs", "--method", "lvs", "--obs", "vector", "--steps", "120",
+        "--set", "lvs.explore=0.5", "--set", "lvs.explore_final=0.1",
+        "--set", "lvs.explore_steps=100", "--set", "train.log_every=10",
+    )  # fmt: skip
+    logged = {m["env_step"]: m["explore"] for m in read_jsonl(run_dir / "metrics.jsonl")}
+    assert logged, "no metrics"
+    for step, rate in logged.items():  # set before the step's action: step - 1 steps done
+        assert rate == pytest.approx(0.5 - 0.4 * min(1.0, (step - 1) / 100)), step
+
+
 def test_ta_appends_the_time_and_ends_at_the_horizon():
     cfg = load_config(
         overrides=["train.method=ta", "env.obs=pixels", "env.image_size=16", "env.horizon=4"]
