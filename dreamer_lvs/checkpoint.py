@@ -72,14 +72,24 @@ def load_checkpoint(path: str | Path) -> dict[str, Any]:
     return data
 
 
-def incompatibilities(saved: dict[str, Any], current: dict[str, Any]) -> list[str]:
-    """Dotted keys whose values differ between a checkpoint's config and a resumed one."""
+def incompatibilities(
+    saved: dict[str, Any], current: dict[str, Any], defaults: dict[str, Any] | None = None
+) -> list[str]:
+    """Dotted keys whose values differ between a checkpoint's config and a resumed one.
+
+    A key the checkpoint's config does not have (one added to the project after it was
+    written) is compatible when its current value is its default in ``defaults`` (the
+    dataclass defaults, which keep the behaviour the checkpoint was trained with).
+    """
     diffs = []
     for section in COMPATIBLE_SECTIONS:
         if section == "lvs" and section not in saved:
             continue  # checkpoints from before LVS (only method dreamer existed)
         a, b = saved.get(section, {}), current.get(section, {})
+        base = (defaults or {}).get(section, {})
         for key in sorted(set(a) | set(b)):
+            if key not in a and key in base and b.get(key) == base[key]:
+                continue  # added later, at the default the checkpoint ran with
             if a.get(key) != b.get(key):
                 diffs.append(f"{section}.{key}")
     for key in COMPATIBLE_TRAIN_KEYS:

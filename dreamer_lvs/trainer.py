@@ -27,7 +27,7 @@ from dreamer_lvs.checkpoint import (
     load_checkpoint,
     save_checkpoint,
 )
-from dreamer_lvs.config import config_to_dict
+from dreamer_lvs.config import Config, config_to_dict
 from dreamer_lvs.envs import make_env
 from dreamer_lvs.evaluation import evaluate
 from dreamer_lvs.io import atomic_write_json
@@ -149,7 +149,8 @@ class Trainer:
 
     def _restore(self) -> None:
         data = load_checkpoint(self.dir / FILENAME)
-        diffs = incompatibilities(data["config"], config_to_dict(self.cfg))
+        defaults = config_to_dict(Config())
+        diffs = incompatibilities(data["config"], config_to_dict(self.cfg), defaults)
         if diffs:
             raise CheckpointError(
                 f"cannot resume '{self.dir}': config differs from the checkpoint in "

@@ -275,3 +275,19 @@ def test_sigint_saves_and_exits_cleanly(tmp_path):
     assert 0 < counters["env_steps"] < 100000
     results = json.loads((run_dir / "results.json").read_text())
     assert results["env_steps"] == counters["env_steps"] and not results["completed"]
+
+
+def test_resume_accepts_keys_added_after_the_checkpoint_at_their_defaults():
+    from dreamer_lvs.checkpoint import incompatibilities
+    from dreamer_lvs.config import Config, config_to_dict, load_config
+
+    defaults = config_to_dict(Config())
+    current = config_to_dict(load_config(overrides=["train.method=lvs"]))
+    saved = json.loads(json.dumps(current))
+    del saved["lvs"]["explore_steps"], saved["lvs"]["explore_final"]  # an older checkpoint
+    assert incompatibilities(saved, current, defaults) == []
+    changed = config_to_dict(load_config(overrides=["train.method=lvs", "lvs.explore_steps=10"]))
+    assert incompatibilities(saved, changed, defaults) == ["lvs.explore_steps"]
+    assert incompatibilities(current, changed, defaults) == ["lvs.explore_steps"]
+    # Without the defaults every missing key is a difference.
+    assert incompatibilities(saved, current) == ["lvs.explore_final", "lvs.explore_steps"]
