@@ -60,6 +60,7 @@ lvs:
   bootstrap_revisit: true # Count the bootstrap state s_H in revisit detection.
   lv_margin: 0            # Do not train Q_lv from last visits in the final N steps of a window.
   lv_prior: 0.1           # Pull of Q_lv towards 0 at revisit samples (never-last-visit actions); 0 = the paper's.
+  prior_at: revisit       # Where that pull applies: revisit (every revisit sample) or self_loop (s_{t+1} is s_t).
   act: q                  # Acting policy: q (greedy on Q_rv + Q_lv; no actor trained) or actor (trained on Q).
   explore: 0.3            # Uniform-random action probability when imagining and acting in training.
   explore_final: 0.3      # Rate reached at explore_steps, linearly from explore (then kept).

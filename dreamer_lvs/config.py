@@ -207,6 +207,12 @@ class LVSConfig:
         "Weight of a pull of Q_lv towards 0 at revisit samples: a prior for actions that "
         "are never a last visit (e.g. into a wall); 0 = the paper's masked estimator.",
     )
+    prior_at: str = _opt(
+        "revisit",
+        "Where lvs.lv_prior pulls Q_lv to 0: revisit (every revisit sample) or self_loop "
+        "(only where s_{t+1} is s_t, e.g. a wall bump: the one action that can never be a "
+        "last visit, leaving the other revisit samples unbiased).",
+    )
     act: str = _opt(
         "q",
         "Acting policy: q (greedy on Q_rv + Q_lv, as the paper's Q-based agents act; no "
@@ -235,6 +241,12 @@ class LVSConfig:
             self.revisit,
         )
         _require(self.lv_prior >= 0, "lvs.lv_prior", "must be >= 0", self.lv_prior)
+        _require(
+            self.prior_at in ("revisit", "self_loop"),
+            "lvs.prior_at",
+            "must be revisit or self_loop",
+            self.prior_at,
+        )
         _require(self.act in ("actor", "q"), "lvs.act", "must be actor or q", self.act)
         _require(0 <= self.explore <= 1, "lvs.explore", "must lie in [0, 1]", self.explore)
         _require(

@@ -116,6 +116,7 @@ class QCritic(nn.Module):
         slowreg: float,
         hidden: dict[str, torch.Tensor] | None = None,
         lv_prior: float = 0.0,
+        prior_mask: torch.Tensor | None = None,
     ) -> torch.Tensor:
         """``(...)`` NLL of the targets at the taken actions, plus the slow regulariser.
 
@@ -128,6 +129,8 @@ class QCritic(nn.Module):
                 ``lv_mask`` is False): a prior for pairs ``(s, a)`` that are never a last
                 visit (e.g. bumping into a wall), whose ``Q_lv`` would otherwise be
                 whatever the network extrapolates. 0: the paper's masked estimator.
+            prior_mask: ``(...)`` bool, where the pull applies instead (for example the
+                self-loop samples only); it never applies at last-visit samples.
         """
         index = action.argmax(-1)  # (...)
         hidden = self.hidden(feat) if hidden is None else hidden
@@ -149,7 +152,8 @@ class QCritic(nn.Module):
             total = total + loss * mask.float()
             if lv_prior:
                 zero = self.twohot.nll(logits, torch.zeros_like(target))
-                total = total + lv_prior * zero * (~mask.bool()).float()
+                pull = ~mask.bool() if prior_mask is None else prior_mask.bool() & ~mask.bool()
+                total = total + lv_prior * zero * pull.float()
         return total
 
     @torch.no_grad()

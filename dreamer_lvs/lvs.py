@@ -192,6 +192,12 @@ def replay_targets(
     return ReplayTargets(ret, rv[:, :-1], lv, last, moves, last_index[:, :-1])
 
 
+def self_loops(same: torch.Tensor) -> torch.Tensor:
+    """``(T - 1, N)`` bool: step t's action left the state unchanged (``s_{t+1}`` is
+    ``s_t``, e.g. a wall bump), from ``same`` ``(T, T, N)``."""
+    return torch.diagonal(same, offset=1, dim1=0, dim2=1).transpose(0, 1)
+
+
 def explore_rate(initial: float, final: float, steps: int, step: int) -> float:
     """The behaviour's exploration rate at env step ``step``: ``initial`` decayed linearly
     to ``final`` over ``steps`` env steps, then ``final``; ``initial`` when ``steps`` is 0."""
@@ -281,6 +287,7 @@ class LVSBehavior(nn.Module):
                 lv.bootstrap_revisit,
                 lv.lv_margin,
             )
+            prior_mask = self_loops(same) if lv.prior_at == "self_loop" else None  # (H, N)
         actor, entropy = None, None
         if lv.act == "actor":  # with act=q the actor does not act: nothing to train
             scale = self.retnorm.update(tg.ret)  # the actor's return normalisation
@@ -294,6 +301,7 @@ class LVSBehavior(nn.Module):
             self.cfg.slowreg,
             hidden=hidden,
             lv_prior=lv.lv_prior,
+            prior_mask=prior_mask,
         )
         critic = (weight * critic_loss).mean()
         reached = weight.sum().clamp(min=1e-6)
@@ -348,6 +356,9 @@ class LVSBehavior(nn.Module):
                 self.cfg.discount,
                 lv.lv_margin,
             )
+            prior_mask = None
+            if lv.prior_at == "self_loop":
+                prior_mask = self_loops(same).T & tg.trained  # (B, T-1)
         action = batch["action"][:, 1:]  # (B, T-1): the action taken in s_t
         critic_loss = self.critic.loss(
             feat[:, :-1],
@@ -358,6 +369,7 @@ class LVSBehavior(nn.Module):
             self.cfg.slowreg,
             hidden=hidden,
             lv_prior=lv.lv_prior,
+            prior_mask=prior_mask,
         )
         critic = (tg.trained.float() * critic_loss).sum() / tg.trained.sum().clamp(min=1)
         taken = action.argmax(-1, keepdim=True)

@@ -286,6 +286,8 @@ def test_dict_round_trip_and_validation():
         config_from_dict({"env": {"obss": "pixels"}})
     with pytest.raises(ConfigError, match=r"expects int"):
         config_from_dict({"seed": "1"})
+    with pytest.raises(ConfigError, match=r"'lvs.prior_at' must be revisit or self_loop"):
+        load_config(overrides=["lvs.prior_at=loops"])
     tuple_cfg = load_config(overrides=["extra.sizes=[7]"], schema=_Schema)
     assert config_to_dict(tuple_cfg)["extra"]["sizes"] == [7]
     assert config_from_dict(config_to_dict(tuple_cfg), schema=_Schema) == tuple_cfg

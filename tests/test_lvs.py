@@ -359,3 +359,44 @@ def test_acting_greedy_on_q():
     probs = beh.behaviour_probs(feat)  # epsilon-greedy on Q
     expected = 0.8 * torch.nn.functional.one_hot(best, 4).float() + 0.05
     torch.testing.assert_close(probs, expected)
+
+
+def test_self_loops_marks_steps_whose_next_state_is_the_same():
+    """self_loops reads same[t, t + 1]: a wall bump (A A), not a later return (A B A)."""
+    from dreamer_lvs.lvs import self_loops
+
+    labels = torch.tensor([[0, 0, 1, 0, 2, 2]])  # (N = 1, T = 6): A A B A C C
+    same = (labels[:, :, None] == labels[:, None, :]).permute(1, 2, 0)  # (T, T, N)
+    assert self_loops(same)[:, 0].tolist() == [True, False, False, False, True]
+
+
+def test_q_critic_prior_mask_limits_the_pull_to_chosen_revisit_samples():
+    """With prior_mask, only the masked revisit samples are pulled to 0; the other revisit
+    samples leave Q_lv to its last-visit targets, and a last visit is never pulled."""
+    torch.manual_seed(0)
+    critic = QCritic(feat=8, actions=2, units=16, layers=1, bins=255)
+    opt = torch.optim.Adam(critic.parameters(), lr=3e-3)
+    feat = torch.eye(8).repeat_interleave(8, 0)  # 8 states x 8 samples each
+    action = torch.zeros(64, 2)
+    action[:, 0] = 1.0
+    sample = torch.arange(64) % 8
+    last = sample < 2  # 2 of 8 samples a last visit with target 1, the rest revisits
+    loop = (torch.arange(64) // 8 >= 4) & ~last  # states 4-7: the revisits are self-loops
+    for _ in range(300):
+        opt.zero_grad()
+        loss = critic.loss(
+            feat,
+            action,
+            torch.zeros(64),
+            torch.ones(64),
+            last,
+            0.0,
+            lv_prior=1.0,
+            prior_mask=loop | last,
+        )
+        loss.mean().backward()
+        opt.step()
+    with torch.no_grad():
+        _, q_lv = critic.q(feat)
+    assert q_lv[:32, 0].mean() > 0.9  # revisits not pulled: the last-visit target 1
+    assert q_lv[32:, 0].mean() < 0.4  # 6 of 8 samples pulled to 0, 2 to 1: about 0.25
