@@ -75,6 +75,8 @@ train:
   length: 64              # Sequence length T.
   train_ratio: 512.0      # Replayed steps per environment step; updates per step = ratio / (B * T).
   capacity: 1000000       # Replay capacity in steps.
+  recent: 0.0             # Fraction of each batch from the newest recent_steps steps; 0 = uniform (DreamerV3 2023).
+  recent_steps: 2000      # Size in env steps of that recent window.
   chunk: 1024             # Steps per replay chunk file.
   log_every: 500          # Environment steps between metric records.
   eval_every: 2000        # Environment steps between greedy evaluations.

@@ -291,6 +291,12 @@ class TrainConfig:
         512.0, "Replayed steps per environment step; updates per step = ratio / (B * T)."
     )
     capacity: int = _opt(1_000_000, "Replay capacity in steps.")
+    recent: float = _opt(
+        0.0,
+        "Fraction of each batch drawn from the newest train.recent_steps steps (the rest "
+        "uniformly from the replay); 0 = uniform replay, DreamerV3's 2023 default.",
+    )
+    recent_steps: int = _opt(2000, "Size in env steps of the recent window of train.recent.")
     chunk: int = _opt(1024, "Steps per replay chunk file.")
     log_every: int = _opt(500, "Environment steps between metric records.")
     eval_every: int = _opt(2000, "Environment steps between greedy evaluations.")
@@ -318,7 +324,8 @@ class TrainConfig:
             "checkpoint_every",
         ):
             _require(getattr(self, key) > 0, f"train.{key}", "must be positive", getattr(self, key))
-        for key in ("prefill", "eval_episodes", "threads"):
+        _require(0 <= self.recent <= 1, "train.recent", "must lie in [0, 1]", self.recent)
+        for key in ("prefill", "eval_episodes", "threads", "recent_steps"):
             _require(getattr(self, key) >= 0, f"train.{key}", "must be >= 0", getattr(self, key))
         _require(self.train_ratio > 0, "train.train_ratio", "must be positive", self.train_ratio)
         _require(

@@ -8,7 +8,10 @@ back (up to a step count, for resuming from a checkpoint).
 
 Sampling draws fixed-length windows of ``length`` consecutive steps uniformly from the
 last ``capacity`` steps, with the replay's own seeded generator; windows may span episode
-boundaries, where ``is_first`` resets the model state (as in DreamerV3).
+boundaries, where ``is_first`` resets the model state (as in DreamerV3). Optionally a
+fraction ``recent`` of each batch is drawn from the newest ``recent_steps`` steps only
+(the recency share of DreamerV3's later replay mixtures), so that on-policy targets from
+real windows follow the current policy.
 
 A step is a dict of arrays: observation keys, ``action`` (the action that led into this
 step; zeros at an episode start), ``reward`` (received on arriving here), ``is_first``,
@@ -37,6 +40,8 @@ class Replay:
         seed: seed of the sampling generator.
         directory: folder for chunk files, or None to keep nothing on disk.
         chunk: steps per chunk file.
+        recent: fraction of each batch drawn from the newest ``recent_steps`` steps.
+        recent_steps: size of that recent window (at least ``length`` steps are used).
     """
 
     def __init__(
@@ -46,10 +51,15 @@ class Replay:
         seed: int,
         directory: str | Path | None = None,
         chunk: int = 1024,
+        recent: float = 0.0,
+        recent_steps: int = 0,
     ):
         if capacity < length:
             raise ValueError(f"replay capacity {capacity} is smaller than the length {length}")
+        if not 0.0 <= recent <= 1.0:
+            raise ValueError(f"replay recent fraction {recent} is outside [0, 1]")
         self.capacity, self.length, self.chunk = capacity, length, chunk
+        self.recent, self.recent_steps = recent, recent_steps
         self.rng = np.random.default_rng(seed)
         self.directory = Path(directory) if directory is not None else None
         self.data: dict[str, np.ndarray] = {}
@@ -148,6 +158,11 @@ class Replay:
             raise ValueError(f"replay holds {size} steps, fewer than the length {self.length}")
         oldest = self.steps - size  # stream position of the oldest kept step
         starts = oldest + self.rng.integers(0, size - self.length + 1, batch)  # (B,)
+        fresh = int(round(batch * self.recent)) if self.recent_steps else 0
+        if fresh:  # the last `fresh` windows start inside the newest recent_steps steps
+            window = min(size, max(self.recent_steps, self.length))
+            newest = self.steps - window
+            starts[batch - fresh :] = newest + self.rng.integers(0, window - self.length + 1, fresh)
         index = (starts[:, None] + np.arange(self.length)[None]) % self.capacity  # (B, T)
         out = {k: v[index] for k, v in self.data.items()}
         out["is_first"] = out["is_first"].copy()

@@ -113,7 +113,15 @@ class Trainer:
         self.record_keys = cfg.train.method == "lvs" and cfg.lvs.revisit == "oracle"
         self.agent = build_agent(cfg, self.env, self.device)
         t = cfg.train
-        self.replay = Replay(t.capacity, t.length, cfg.seed + 1, self.dir / "replay", t.chunk)
+        self.replay = Replay(
+            t.capacity,
+            t.length,
+            cfg.seed + 1,
+            self.dir / "replay",
+            t.chunk,
+            recent=t.recent,
+            recent_steps=t.recent_steps,
+        )
         self.rng = np.random.default_rng(cfg.seed + 2)
         self.counters = Counters()
         self.max_return = world_max_return(cfg.env.name)

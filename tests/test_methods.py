@@ -31,7 +31,12 @@ def train(run_cli, logdir, *extra):
         ("lvs", "vector", ["--set", "lvs.act=actor"]),
         ("lvs", "vector", ["--set", "lvs.source=imagination", "--set", "lvs.act=actor"]),
         ("lvs", "vector", ["--set", "lvs.source=imagination", "--set", "lvs.lv_prior=0"]),
-        ("lvs", "vector", ["--set", "lvs.prior_at=self_loop", "--set", "lvs.lv_prior=1"]),
+        (
+            "lvs",
+            "vector",
+            ["--set", "lvs.prior_at=self_loop", "--set", "lvs.lv_prior=1"]
+            + ["--set", "train.recent=0.5", "--set", "train.recent_steps=100"],
+        ),
         ("lvs", "pixels", ["--set", "lvs.source=imagination", "--set", "lvs.prior_at=self_loop"]),
         ("ta", "pixels", []),
         ("ta", "vector", []),

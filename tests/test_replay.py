@@ -85,6 +85,27 @@ def test_sampling_is_seeded_and_uniform_over_valid_starts():
     assert counts.max() < 2 * counts.mean()
 
 
+def test_recent_fraction_draws_that_share_from_the_newest_steps():
+    """recent=0.25, recent_steps=10 over 100 steps: the last quarter of every batch starts
+    inside steps 90..96 (windows of 4 ending by step 99), the rest uniformly."""
+    replay = Replay(capacity=1000, length=4, seed=0, recent=0.25, recent_steps=10)
+    for i in range(100):
+        replay.add(step(i))
+    firsts = np.stack([replay.sample(8)["reward"][:, 0] for _ in range(200)])  # (200, 8)
+    fresh, rest = firsts[:, 6:], firsts[:, :6]
+    assert fresh.min() == 90 and fresh.max() == 96
+    assert rest.min() < 10 and rest.max() > 90  # the uniform share spans the whole replay
+    np.testing.assert_array_equal(  # windows stay consecutive
+        np.diff(replay.sample(8)["reward"], axis=1), np.ones((8, 3))
+    )
+    small = Replay(capacity=1000, length=4, seed=0, recent=1.0, recent_steps=50)
+    for i in range(20):
+        small.add(step(i))  # fewer steps than the window: all of them
+    assert small.sample(500)["reward"][:, 0].max() == 16
+    with pytest.raises(ValueError, match="recent"):
+        Replay(capacity=10, length=4, seed=0, recent=1.5)
+
+
 def test_capacity_keeps_the_most_recent_steps():
     replay = Replay(capacity=10, length=3, seed=0)
     for i in range(25):
