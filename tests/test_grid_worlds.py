@@ -14,7 +14,14 @@ from helpers import rollout
 
 import worlds
 from dreamer_lvs.traps import find_traps
-from worlds.grid import CliffWalking, default_layout, parse_layout, policy_return, value_iteration
+from worlds.grid import (
+    CliffWalking,
+    default_layout,
+    epsilon_soft_q,
+    parse_layout,
+    policy_return,
+    value_iteration,
+)
 
 DOWN, UP, LEFT, RIGHT = 0, 1, 2, 3
 
@@ -441,6 +448,24 @@ def test_value_iteration_prefers_safe_detour():
     assert policy[idx[(2, 1)]] == RIGHT
     assert policy[idx[(3, 1)]] == DOWN
     assert policy_return(model, policy, 4) == pytest.approx(1.0)
+
+
+def test_epsilon_soft_q_on_the_corridor_and_on_gathering():
+    """Hand values on the corridor; on Gathering the best 0.3-soft policy still prefers the
+    detour (left/right) over the slip cell below the start, and epsilon 0 is optimal."""
+    model = worlds.make("cliff", layout=CORRIDOR).unwrapped.model()
+    q = epsilon_soft_q(model, 0.5, horizon=1)  # one step left: only the goal move pays
+    assert q[model.index[(3, 1)]].tolist() == [0.0, 0.0, 0.0, 1.0]
+    # Two steps left, from (3, 1): V_1 = 0.5 * 1 + 0.5 * 0.25 = 0.625 wherever a move can
+    # still reach the goal, so Q(stay in (3, 1)) = 0.625 and Q(right) = 1 (terminal).
+    q = epsilon_soft_q(model, 0.5, horizon=2)
+    assert q[model.index[(3, 1)]] == pytest.approx([0.625, 0.625, 0.0, 1.0])
+    gathering = worlds.make("gathering").unwrapped.model()
+    start = gathering.start
+    assert epsilon_soft_q(gathering, 0.0, 150)[start].max() == pytest.approx(3.0)
+    soft = epsilon_soft_q(gathering, 0.3, 150)[start]  # down, up, left, right
+    assert soft[2] == pytest.approx(soft[3]) and soft[2] > soft[0] + 0.4
+    assert soft.max() < epsilon_soft_q(gathering, 0.1, 150)[start].max() < 3.0
 
 
 @pytest.mark.parametrize("name", WORLDS)

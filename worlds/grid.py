@@ -534,6 +534,21 @@ def value_iteration(
     return value, policy
 
 
+def epsilon_soft_q(model: GridModel, epsilon: float, horizon: int) -> np.ndarray:
+    """``(S, A)`` action values of the best epsilon-soft policy within ``horizon`` steps.
+
+    The fixed point that on-policy Monte Carlo control with epsilon-greedy exploration
+    (the paper's grid agents) converges to: ``Q = R + P V``, ``V = (1 - epsilon) max_a Q +
+    epsilon mean_a Q``, from ``V = 0`` with ``horizon`` steps to go (undiscounted).
+    """
+    reward = model.expected_reward  # (S, A)
+    value = np.zeros(model.num_states)
+    for _ in range(horizon - 1):
+        q = reward + model.P @ value  # (S, A)
+        value = (1 - epsilon) * q.max(1) + epsilon * q.mean(1)
+    return reward + model.P @ value
+
+
 def policy_return(model: GridModel, policy: np.ndarray, horizon: int) -> float:
     """Exact expected return from the start within ``horizon`` steps.
 
