@@ -9,3 +9,5 @@ tabular:
 train:
   steps: 20000         # Dreamer: environment steps
   eval_every: 1000
+  recent: 0.5          # half of each batch from the newest 2,000 steps (README: "Gathering: ... recency")
+  recent_steps: 2000
