@@ -33,7 +33,7 @@ from typing import Any
 
 import worlds
 from dreamer_lvs import tabular
-from dreamer_lvs.config import METHODS, Config, load_config, save_config
+from dreamer_lvs.config import METHODS, Config, config_to_dict, load_config, save_config
 from dreamer_lvs.io import atomic_write_json
 
 FAMILIES = ("dreamer", "tabular")
@@ -180,6 +180,32 @@ def read_results(run_dir: str | Path) -> dict[str, Any] | None:
     except (OSError, ValueError):
         return None
     return data if isinstance(data, dict) else None
+
+
+FREE_KEYS = ("logdir", "train.steps", "train.threads", "train.device", "train.compile")
+"""Config keys a run may change between compare calls (more steps; where it runs)."""
+
+
+def config_mismatch(job: Job) -> list[str]:
+    """Dotted keys in which the ``config.yaml`` already in the job's folder differs from the
+    job's config (keys missing from an older file count at their defaults), except
+    :data:`FREE_KEYS`; ``[]`` when the folder has no config yet."""
+    path = job.run_dir / "config.yaml"
+    if not path.is_file():
+        return []
+    saved, current = _leaves(config_to_dict(load_config([path]))), _leaves(config_to_dict(job.cfg))
+    keys = sorted(set(saved) | set(current))
+    return [k for k in keys if k not in FREE_KEYS and saved.get(k) != current.get(k)]
+
+
+def _leaves(tree: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    out = {}
+    for key, value in tree.items():
+        if isinstance(value, dict):
+            out.update(_leaves(value, f"{prefix}{key}."))
+        else:
+            out[f"{prefix}{key}"] = value
+    return out
 
 
 def is_finished(job: Job) -> bool:
@@ -493,6 +519,13 @@ def compare(
         raise ValueError(f"unknown backend '{backend}' (known: local, ray)")
     out = Path(out)
     start = time.perf_counter()
+    for job in jobs:  # never mix configurations in one folder, nor resume across them
+        if keys := config_mismatch(job):
+            shown = ", ".join(keys[:4]) + (", ..." if len(keys) > 4 else "")
+            raise ValueError(
+                f"run '{job.name}' in '{out}' was made with another config ({shown}); "
+                "use another --out for this variant"
+            )
     todo = [job for job in jobs if not is_finished(job)]
     names = {job.name for job in todo}
     skipped = [job.name for job in jobs if job.name not in names]

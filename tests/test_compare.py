@@ -283,6 +283,33 @@ def test_local_backend_then_resume(run_cli, local_run):
     assert [c["skipped"] for c in calls] == [0, 1, 0]
 
 
+def test_a_variant_into_the_same_folder_is_refused(run_cli, local_run):
+    """Another --set into a folder holding runs: one line, exit 2, nothing touched (compare
+    would otherwise skip or resume runs of the other configuration as if they were its own)."""
+    out, *_ = local_run
+    dreamer = compare.run_path(out, "cliff", "dreamer", "dreamer", 1.0, 0)
+    before = (dreamer / "checkpoint.pt").stat().st_mtime_ns
+    code, stdout, err = tiny_compare(run_cli, out, "--set", "train.recent=0.5")
+    assert code == 2
+    assert err.strip().splitlines() == [
+        f"dreamer-lvs: error: run 'cliff/dreamer/gamma1/seed0' in '{out}' was made with another "
+        "config (train.recent); use another --out for this variant"
+    ]
+    assert (dreamer / "checkpoint.pt").stat().st_mtime_ns == before
+    sets = ["train.prefill=30", "train.eval_every=30", "train.log_every=20"]
+    plan = compare.Plan(
+        envs=["cliff"],
+        methods=["dreamer"],
+        seeds=1,
+        size="tiny",
+        obs="vector",
+        steps=999,
+        overrides=sets,
+    )
+    (job,) = compare.build_jobs(plan, out)
+    assert compare.config_mismatch(job) == []  # more steps: a resume, not a variant
+
+
 def test_progress_lines(local_run):
     out, code, stdout, err = local_run
     lines = [line.strip() for line in err.splitlines()]
