@@ -62,6 +62,7 @@ lvs:
   lv_prior: 0.1           # Pull of Q_lv towards 0 at revisit samples (never-last-visit actions); 0 = the paper's.
   prior_at: revisit       # Where that pull applies: revisit (every revisit sample) or self_loop (s_{t+1} is s_t).
   act: q                  # Acting policy: q (greedy on Q_rv + Q_lv; no actor trained) or actor (trained on Q).
+  tie: 0.0                # lvs.act=q: actions within this of the best Q share the greedy probability; 0 = argmax.
   explore: 0.3            # Uniform-random action probability when imagining and acting in training.
   explore_final: 0.3      # Rate reached at explore_steps, linearly from explore (then kept).
   explore_steps: 0        # Env steps of that decay; 0 = a constant explore.

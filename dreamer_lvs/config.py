@@ -219,6 +219,13 @@ class LVSConfig:
         "actor is trained) or actor (Dreamer's actor, trained on Q in imagination); "
         "lvs.explore is mixed into either.",
     )
+    tie: float = _opt(
+        0.0,
+        "With lvs.act=q, actions whose Q_rv + Q_lv lies within this of the largest share "
+        "the greedy probability of the behaviour policy (the tabular agents break exact "
+        "ties at random; a network's values where it has learned nothing differ by noise, "
+        "and their argmax walks one fixed loop); 0 = argmax. Evaluation stays argmax.",
+    )
     explore: float = _opt(
         0.3,
         "Probability of a uniformly random action in the behaviour policy, in imagination and "
@@ -248,6 +255,7 @@ class LVSConfig:
             self.prior_at,
         )
         _require(self.act in ("actor", "q"), "lvs.act", "must be actor or q", self.act)
+        _require(self.tie >= 0, "lvs.tie", "must be >= 0", self.tie)
         _require(0 <= self.explore <= 1, "lvs.explore", "must lie in [0, 1]", self.explore)
         _require(
             0 <= self.explore_final <= 1,

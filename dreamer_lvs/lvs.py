@@ -198,6 +198,16 @@ def self_loops(same: torch.Tensor) -> torch.Tensor:
     return torch.diagonal(same, offset=1, dim1=0, dim2=1).transpose(0, 1)
 
 
+def greedy_probs(q: torch.Tensor, tie: float = 0.0) -> torch.Tensor:
+    """``(..., A)`` greedy probabilities of values ``q`` ``(..., A)``: the argmax one-hot
+    (first maximum) for ``tie == 0``, else uniform over the actions within ``tie`` of the
+    largest value."""
+    if tie <= 0:
+        return torch.nn.functional.one_hot(q.argmax(-1), q.shape[-1]).to(q.dtype)
+    near = (q >= q.max(-1, keepdim=True).values - tie).to(q.dtype)  # (..., A)
+    return near / near.sum(-1, keepdim=True)
+
+
 def explore_rate(initial: float, final: float, steps: int, step: int) -> float:
     """The behaviour's exploration rate at env step ``step``: ``initial`` decayed linearly
     to ``final`` over ``steps`` env steps, then ``final``; ``initial`` when ``steps`` is 0."""
@@ -400,15 +410,18 @@ class LVSBehavior(nn.Module):
             ).detach()
         return {"actor": actor, "critic": critic}, metrics
 
-    def _target_probs(self, feat: torch.Tensor, q: torch.Tensor | None = None) -> torch.Tensor:
-        """``(..., A)``: the actor's probabilities (``lvs.act=actor``) or the greedy one-hot
+    def _target_probs(
+        self, feat: torch.Tensor, q: torch.Tensor | None = None, tie: float = 0.0
+    ) -> torch.Tensor:
+        """``(..., A)``: the actor's probabilities (``lvs.act=actor``) or the greedy policy
         of ``Q_rv + Q_lv`` (``lvs.act=q``, the paper's Q-based agents; ``q`` ``(..., A)``
-        when the caller already has it)."""
+        when the caller already has it): the argmax one-hot, or with ``tie > 0`` uniform
+        over the actions within ``tie`` of the largest value."""
         if self.lvs.act == "q":
             if q is None:
                 q_rv, q_lv = self.critic.q(feat)
                 q = q_rv + q_lv
-            return torch.nn.functional.one_hot(q.float().argmax(-1), q.shape[-1]).float()
+            return greedy_probs(q.float(), tie)
         return self.actor.dist(feat).probs
 
     def behaviour_probs(self, feat: torch.Tensor, q: torch.Tensor | None = None) -> torch.Tensor:
@@ -416,7 +429,7 @@ class LVSBehavior(nn.Module):
         mixed with the exploration rate of uniform (``lvs.explore``, the paper's rate, or
         its schedule), so that every action's ``Q`` keeps being trained. The critic learns
         this policy's values."""
-        probs = self._target_probs(feat, q)
+        probs = self._target_probs(feat, q, self.lvs.tie)
         eps = self.explore
         return (1 - eps) * probs + eps / probs.shape[-1]
 

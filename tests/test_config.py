@@ -288,6 +288,8 @@ def test_dict_round_trip_and_validation():
         config_from_dict({"seed": "1"})
     with pytest.raises(ConfigError, match=r"'lvs.prior_at' must be revisit or self_loop"):
         load_config(overrides=["lvs.prior_at=loops"])
+    with pytest.raises(ConfigError, match=r"'lvs.tie' must be >= 0"):
+        load_config(overrides=["lvs.tie=-0.1"])
     tuple_cfg = load_config(overrides=["extra.sizes=[7]"], schema=_Schema)
     assert config_to_dict(tuple_cfg)["extra"]["sizes"] == [7]
     assert config_from_dict(config_to_dict(tuple_cfg), schema=_Schema) == tuple_cfg

@@ -400,3 +400,31 @@ def test_q_critic_prior_mask_limits_the_pull_to_chosen_revisit_samples():
         _, q_lv = critic.q(feat)
     assert q_lv[:32, 0].mean() > 0.9  # revisits not pulled: the last-visit target 1
     assert q_lv[32:, 0].mean() < 0.4  # 6 of 8 samples pulled to 0, 2 to 1: about 0.25
+
+
+def test_greedy_probs_share_near_ties_and_keep_argmax_at_zero():
+    from dreamer_lvs.lvs import greedy_probs
+
+    q = torch.tensor([[0.01, 0.00, 0.03, 0.02], [0.7, 0.3, 1.2, 0.5], [0.5, 0.5, 0.1, 0.0]])
+    # tie 0: the first maximum, a one-hot (exact ties too: the argmax the runs so far used)
+    torch.testing.assert_close(greedy_probs(q), torch.eye(4)[[2, 2, 0]])
+    # tie 0.05: the flat first row is uniform, the learned second row stays one-hot,
+    # the exact tie of the third is split between its two actions
+    want = torch.tensor([[0.25, 0.25, 0.25, 0.25], [0, 0, 1, 0], [0.5, 0.5, 0, 0]])
+    torch.testing.assert_close(greedy_probs(q, 0.05), want)
+    # within 0.015 of 0.03: actions 2 and 3 only
+    torch.testing.assert_close(greedy_probs(q[:1], 0.015), torch.tensor([[0, 0, 0.5, 0.5]]))
+
+
+def test_tie_spreads_the_behaviour_policy_not_the_greedy_one():
+    from dreamer_lvs.config import BehaviorConfig, LVSConfig, ModelConfig
+    from dreamer_lvs.lvs import LVSBehavior
+
+    torch.manual_seed(0)
+    model = ModelConfig(units=16, mlp_layers=1, bins=15)
+    lv = LVSConfig(act="q", explore=0.2, tie=1e6)  # every action counts as greedy
+    beh = LVSBehavior(8, 4, True, model, BehaviorConfig(), lv)
+    feat = torch.randn(3, 8)
+    torch.testing.assert_close(beh.behaviour_probs(feat), torch.full((3, 4), 0.25))
+    q_rv, q_lv = beh.critic.q(feat)
+    assert torch.equal(beh.policy(feat, greedy=True).argmax(-1), (q_rv + q_lv).argmax(-1))
