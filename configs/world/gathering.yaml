@@ -7,7 +7,8 @@ tabular:
   episodes: 10000      # training episodes per seed
 
 train:
-  steps: 20000         # Dreamer: environment steps
+  steps: 25000         # Dreamer: environment steps (at 20,000 the last 100 greedy episodes still
+                       # span 11k-20k, before LVS learns the detour: README, "Gathering: four seeds")
   eval_every: 1000
   recent: 0.5          # half of each batch from the newest 2,000 steps (README: "Gathering: ... recency")
   recent_steps: 2000
