@@ -287,6 +287,25 @@ def precision_is_bf16(precision: str, device: torch.device) -> bool:
     return precision == "bf16"
 
 
+def cpu_has_bf16() -> bool:
+    """Whether this CPU computes bf16 in hardware (AVX512-BF16 or AMX).
+
+    Without either, oneDNN emulates bf16 autocast; measured on such a CPU (Xeon @ 2.00 GHz,
+    AVX-512 only) the ``small`` update took 4.65 s in bf16 against 2.34 s in fp32."""
+    checks = ("_is_avx512_bf16_supported", "_is_amx_tile_supported")
+    return any(getattr(torch.cpu, name, lambda: True)() for name in checks)
+
+
+def bf16_warning(agent: Agent) -> str | None:
+    """One line to print when bf16 autocast runs on a CPU that emulates it."""
+    if agent.bf16 and agent.device.type == "cpu" and not cpu_has_bf16():
+        return (
+            "warning: train.precision=bf16 on a CPU without bf16 instructions "
+            "(AVX512-BF16, AMX): emulated, about 2x slower than fp32 here"
+        )
+    return None
+
+
 def resolve_device(name: str) -> torch.device:
     """``auto`` -> CUDA when available, else CPU; errors name what is missing."""
     if name == "auto":

@@ -10,6 +10,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import signal
+import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -19,7 +20,7 @@ import torch
 
 import worlds
 from dreamer_lvs import recording
-from dreamer_lvs.agent import Agent, resolve_device
+from dreamer_lvs.agent import Agent, bf16_warning, resolve_device
 from dreamer_lvs.checkpoint import (
     FILENAME,
     CheckpointError,
@@ -112,6 +113,8 @@ class Trainer:
         self.spec = ObsSpec.from_space(self.env.observation_space)
         self.record_keys = cfg.train.method == "lvs" and cfg.lvs.revisit == "oracle"
         self.agent = build_agent(cfg, self.env, self.device)
+        if (warning := bf16_warning(self.agent)) is not None:
+            print(f"dreamer-lvs: {warning}", file=sys.stderr)
         t = cfg.train
         self.replay = Replay(
             t.capacity,

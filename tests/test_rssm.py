@@ -91,3 +91,25 @@ def test_kl_balancing_free_bits_and_gradients():
     same = torch.randn(1, 1, 4, 5, requires_grad=True)
     dyn, _, _ = rssm.kl_loss({"logits": same}, {"logits": same.detach().clone()}, free=1.0)
     assert dyn.item() == 1.0
+
+
+def test_observe_matches_the_step_by_step_recurrence():
+    # observe runs the prior's output block once after the loop; each step must still be
+    # what obs_step computes from the previous posterior (with resets at episode starts).
+    rssm = make(3)
+    B, T = 3, 6
+    embed = torch.randn(B, T, 6)
+    action = torch.nn.functional.one_hot(torch.randint(0, 3, (B, T)), 3).float()
+    first = torch.zeros(B, T, dtype=torch.bool)
+    first[:, 0] = True
+    first[1, 3] = True
+    post, prior = rssm.observe(embed, action, first, rssm.initial(B))
+    state = rssm.initial(B)
+    for t in range(T):
+        step_post, step_prior = rssm.obs_step(state, action[:, t], embed[:, t], first[:, t])
+        assert torch.allclose(step_prior["deter"], post["deter"][:, t], atol=1e-6)
+        assert torch.allclose(step_prior["logits"], prior["logits"][:, t], atol=1e-5)
+        assert torch.allclose(step_post["logits"], post["logits"][:, t], atol=1e-5)
+        # Continue from observe's own sample, so that both paths see the same latents.
+        state = {k: v[:, t] for k, v in post.items()}
+    assert torch.allclose(prior["stoch"].sum(-1), torch.ones(B, T, 4))

@@ -291,3 +291,20 @@ def test_resume_accepts_keys_added_after_the_checkpoint_at_their_defaults():
     assert incompatibilities(current, changed, defaults) == ["lvs.explore_steps"]
     # Without the defaults every missing key is a difference.
     assert incompatibilities(saved, current) == ["lvs.explore_final", "lvs.explore_steps"]
+
+
+def test_bf16_warning_only_where_the_cpu_emulates_it(monkeypatch):
+    from types import SimpleNamespace
+
+    from dreamer_lvs.agent import bf16_warning
+
+    def agent(bf16, device):
+        return SimpleNamespace(bf16=bf16, device=torch.device(device))
+
+    for name in ("_is_avx512_bf16_supported", "_is_amx_tile_supported"):
+        monkeypatch.setattr(torch.cpu, name, lambda: False, raising=False)
+    assert "2x slower" in bf16_warning(agent(True, "cpu"))
+    assert bf16_warning(agent(False, "cpu")) is None
+    assert bf16_warning(agent(True, "cuda")) is None
+    monkeypatch.setattr(torch.cpu, "_is_amx_tile_supported", lambda: True, raising=False)
+    assert bf16_warning(agent(True, "cpu")) is None
