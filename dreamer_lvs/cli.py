@@ -536,6 +536,11 @@ def cmd_compare(args: argparse.Namespace) -> int:
     )
     jobs = compare.build_jobs(plan, args.out)
     cuda = (args.device or "").startswith("cuda")
+    if args.backend == "local" and not cuda:
+        todo = sum(not compare.is_finished(job) for job in jobs)
+        warning = compare.oversubscription(todo, jobs_count, threads, os.cpu_count() or 1)
+        if warning is not None:
+            print(f"dreamer-lvs: warning: {warning}", file=sys.stderr)
     summary = compare.compare(
         jobs,
         args.out,

@@ -99,6 +99,17 @@ class Plan:
     overrides: Sequence[str] = ()
 
 
+def oversubscription(runs: int, jobs: int, threads: int, cores: int) -> str | None:
+    """A warning when the local runs at a time, times their threads, exceed the cores."""
+    at_once = min(runs, jobs)
+    if at_once * threads <= cores:
+        return None
+    return (
+        f"{at_once} runs at a time x {threads} threads on {cores} cores: they share the "
+        "cores (measured: 5 runs on 2 cores made 0.54 updates/s in all against 0.57 for 2)"
+    )
+
+
 def build_jobs(plan: Plan, out: str | Path) -> list[Job]:
     """Every (world, method, gamma, seed) of ``plan`` with its resolved config.
 

@@ -416,3 +416,12 @@ def test_ray_backend_without_ray(run_cli, tmp_path, monkeypatch):
     code, out, err = run_cli(["compare", "--backend", "ray", "--out", str(tmp_path / "o")])
     assert_usage_error(code, out, err)
     assert "dreamer-lvs[ray]" in err
+
+
+def test_oversubscription_warning():
+    assert compare.oversubscription(runs=5, jobs=2, threads=1, cores=2) is None
+    assert compare.oversubscription(runs=1, jobs=8, threads=2, cores=2) is None
+    assert compare.oversubscription(runs=0, jobs=8, threads=1, cores=2) is None
+    warning = compare.oversubscription(runs=5, jobs=5, threads=1, cores=2)
+    assert warning is not None and warning.startswith("5 runs at a time x 1 threads on 2 cores")
+    assert compare.oversubscription(runs=3, jobs=2, threads=2, cores=2) is not None
