@@ -300,7 +300,7 @@ def bf16_warning(agent: Agent) -> str | None:
     """One line to print when bf16 autocast runs on a CPU that emulates it."""
     if agent.bf16 and agent.device.type == "cpu" and not cpu_has_bf16():
         return (
-            "warning: train.precision=bf16 on a CPU without bf16 instructions "
+            "train.precision=bf16 on a CPU without bf16 instructions "
             "(AVX512-BF16, AMX): emulated, about 2x slower than fp32 here"
         )
     return None

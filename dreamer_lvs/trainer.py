@@ -114,7 +114,7 @@ class Trainer:
         self.record_keys = cfg.train.method == "lvs" and cfg.lvs.revisit == "oracle"
         self.agent = build_agent(cfg, self.env, self.device)
         if (warning := bf16_warning(self.agent)) is not None:
-            print(f"dreamer-lvs: {warning}", file=sys.stderr)
+            print(f"dreamer-lvs: warning: {warning}", file=sys.stderr)
         t = cfg.train
         self.replay = Replay(
             t.capacity,
