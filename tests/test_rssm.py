@@ -94,8 +94,8 @@ def test_kl_balancing_free_bits_and_gradients():
 
 
 def test_observe_matches_the_step_by_step_recurrence():
-    # observe runs the prior's output block once after the loop; each step must still be
-    # what obs_step computes from the previous posterior (with resets at episode starts).
+    # Each step of observe is what obs_step computes from the previous posterior (with
+    # resets at episode starts), so a faster observe can be checked against obs_step.
     rssm = make(3)
     B, T = 3, 6
     embed = torch.randn(B, T, 6)
