@@ -311,6 +311,12 @@ def _run_tabular(job: Job) -> float:
 # -------------------------------------------------------------------- progress
 
 
+def _done_fraction(job: Job) -> float:
+    """The share of a run's env steps already in its folder (a resumed run), below 1."""
+    steps = progress_of(job)
+    return min(steps[0] / steps[1], 0.99) if steps else 0.0
+
+
 class Progress:
     """A line per run as it changes state (and, while it runs, its steps every
     ``every`` seconds) and an overall tqdm bar in runs, with ETA, on stderr."""
@@ -320,11 +326,16 @@ class Progress:
 
         self.jobs, self.every, self.quiet = jobs, every, quiet
         self.state = {job.name: "queued" for job in jobs}
-        self.fraction = {job.name: 0.0 for job in jobs}
+        # Steps a resumed run did before this call: on the bar from the start, but left
+        # out of the rate (tqdm's average rate is (n - initial) / elapsed with smoothing
+        # 0), so the ETA is not hours short while resumed runs report their first steps.
+        self.fraction = {job.name: _done_fraction(job) for job in jobs}
         self.last_line = {job.name: 0.0 for job in jobs}
         self.attempt: dict[str, int] = {}
         self.bar = tqdm(
             total=len(jobs),
+            initial=round(sum(self.fraction.values()), 6),
+            smoothing=0,
             desc="compare",
             unit="run",
             file=sys.stderr,

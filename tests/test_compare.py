@@ -329,14 +329,23 @@ def test_progress_of_a_running_run(tmp_path, capsys):
     lines = [json.dumps({"env_step": s}) for s in (20, 40)]
     (job.run_dir / "metrics.jsonl").write_text("\n".join(lines) + '\n{"env_st')  # torn tail
     assert compare.progress_of(job) == (40, 200)
+    # A resumed run: the 40 steps of an earlier call are on the bar from the start but
+    # not in its rate (average rate over this call's steps only: the ETA).
     progress = compare.Progress([job], every=0.0)
+    assert progress.bar.initial == pytest.approx(0.2) and progress.bar.smoothing == 0
     compare.write_status(job, "running", attempts=1)
+    progress.poll([job])
+    lines.append(json.dumps({"env_step": 80}))
+    (job.run_dir / "metrics.jsonl").write_text("\n".join(lines) + "\n")
     progress.poll([job])
     progress.close()
     err = capsys.readouterr().err.splitlines()
     assert "running  cliff/lvs/gamma1/seed0" in err
     assert "running  cliff/lvs/gamma1/seed0  40/200 env steps (20%)" in err
-    assert progress.bar.n == pytest.approx(0.2)
+    assert "running  cliff/lvs/gamma1/seed0  80/200 env steps (40%)" in err
+    assert progress.bar.n == pytest.approx(0.4)
+    meter = progress.bar.format_meter(**{**progress.bar.format_dict, "elapsed": 100})
+    assert "<05:00" in meter  # 0.2 runs in 100 s, 0.6 to go: 300 s (not 0.4 in 100 s: 150 s)
 
 
 def test_ray_backend_same_report_layout(run_cli, local_run):
