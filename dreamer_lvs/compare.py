@@ -435,21 +435,74 @@ def run_local(
             if outcome is not None and outcome["state"] == "interrupted":
                 raise KeyboardInterrupt  # Ctrl-C stopped the run: stop the comparison
         return
-    workers = min(workers, len(jobs))
-    with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn")) as pool:
-        futures = {pool.submit(run_job, job): (job, 1) for job in jobs}
+    _run_pool(jobs, min(workers, len(jobs)), on_done, poll, interval)
+
+
+def _run_pool(
+    jobs: list[Job],
+    workers: int,
+    on_done: Callable[[Job, dict[str, Any] | None, str | None], None],
+    poll: Callable[[list[Job]], None],
+    interval: float,
+) -> None:
+    """``run_local``'s pool of spawned processes; Ctrl-C lets running runs write their
+    checkpoints, starts no queued one, then raises KeyboardInterrupt."""
+    context = mp.get_context("spawn")
+    stop = context.Event()  # set on Ctrl-C: a queued job then returns without starting
+    pool = ProcessPoolExecutor(
+        workers, mp_context=context, initializer=_set_stop_event, initargs=(stop,)
+    )
+    futures = {pool.submit(_run_unless_stopped, job): (job, 1) for job in jobs}
+    try:
         while futures:
             done, _ = wait(futures, timeout=interval, return_when=FIRST_COMPLETED)
             for future in done:
                 job, attempt = futures.pop(future)
                 try:
-                    on_done(job, future.result(), None)
+                    outcome = future.result()
                 except Exception as exc:  # noqa: BLE001 - retried, then recorded
-                    if attempt < ATTEMPTS:
-                        futures[pool.submit(run_job, job)] = (job, attempt + 1)
+                    if attempt < ATTEMPTS and not stop.is_set():
+                        futures[pool.submit(_run_unless_stopped, job)] = (job, attempt + 1)
                     else:
                         on_done(job, None, _describe(exc))
+                    continue
+                if outcome is None:  # queued when the comparison stopped: never started
+                    continue
+                on_done(job, outcome, None)
+                if outcome["state"] == "interrupted" and not stop.is_set():
+                    # A run stopped with SIGINT (Ctrl-C reaches every worker): start no
+                    # more runs, let the running ones end, then stop like the 1-job path.
+                    stop.set()
+                    for pending in futures:
+                        pending.cancel()
             poll([job for job, _ in futures.values()])
+    except KeyboardInterrupt:
+        stop.set()
+        raise
+    finally:
+        # Without cancel_futures the pool's shutdown would run every queued job first.
+        pool.shutdown(wait=True, cancel_futures=True)
+    if stop.is_set():
+        raise KeyboardInterrupt
+
+
+_STOP: Any = None  # the comparison's stop event, in a pool worker
+
+
+def _set_stop_event(event: Any) -> None:
+    global _STOP
+    _STOP = event
+
+
+def _run_unless_stopped(job: Job) -> dict[str, Any] | None:
+    """``run_job`` in a pool worker, or None, touching nothing, once the comparison has
+    been stopped (jobs the pool had already handed to its call queue)."""
+    if _STOP is not None and _STOP.is_set():
+        return None
+    outcome = run_job(job)
+    if outcome["state"] == "interrupted" and _STOP is not None:
+        _STOP.set()  # here, before this worker takes the next job off the call queue
+    return outcome
 
 
 def ray_available() -> bool:

@@ -434,3 +434,21 @@ def test_oversubscription_warning():
     warning = compare.oversubscription(runs=5, jobs=5, threads=1, cores=2)
     assert warning is not None and warning.startswith("5 runs at a time x 1 threads on 2 cores")
     assert compare.oversubscription(runs=3, jobs=2, threads=2, cores=2) is not None
+
+
+def test_a_stopped_comparison_starts_no_queued_job(tmp_path, monkeypatch):
+    # Jobs already on the pool's call queue when Ctrl-C stops the comparison return None
+    # without touching their folder (the pool's shutdown would otherwise run them all).
+    import threading
+
+    plan = compare.Plan(envs=["cliff"], methods=["lvs"], seeds=1, size="tiny", steps=200)
+    (job,) = compare.build_jobs(plan, tmp_path)
+    stop = threading.Event()
+    monkeypatch.setattr(compare, "_STOP", stop)
+    stop.set()
+    assert compare._run_unless_stopped(job) is None
+    assert not job.run_dir.exists()
+    stop.clear()
+    monkeypatch.setattr(compare, "run_job", lambda job: {"name": job.name, "state": "interrupted"})
+    assert compare._run_unless_stopped(job)["state"] == "interrupted"
+    assert stop.is_set()  # set in the worker, before it takes the next job
