@@ -469,10 +469,10 @@ def _run_pool(
                 if outcome is None:  # queued when the comparison stopped: never started
                     continue
                 on_done(job, outcome, None)
-                if outcome["state"] == "interrupted" and not stop.is_set():
+                if outcome["state"] == "interrupted":
                     # A run stopped with SIGINT (Ctrl-C reaches every worker): start no
                     # more runs, let the running ones end, then stop like the 1-job path.
-                    stop.set()
+                    stop.set()  # (its worker set it already)
                     for pending in futures:
                         pending.cancel()
             poll([job for job, _ in futures.values()])
