@@ -458,6 +458,8 @@ def _run_pool(
             done, _ = wait(futures, timeout=interval, return_when=FIRST_COMPLETED)
             for future in done:
                 job, attempt = futures.pop(future)
+                if future.cancelled():  # queued when the comparison stopped: not a failure
+                    continue
                 try:
                     outcome = future.result()
                 except Exception as exc:  # noqa: BLE001 - retried, then recorded
