@@ -480,12 +480,25 @@ def _run_pool(
             poll([job for job, _ in futures.values()])
     except KeyboardInterrupt:
         stop.set()
+        # The running runs end (writing their checkpoints) before the pool shuts down;
+        # record how they ended, or the call's summary would miss them.
+        pool.shutdown(wait=True, cancel_futures=True)
+        _report_ended(futures, on_done)
         raise
     finally:
         # Without cancel_futures the pool's shutdown would run every queued job first.
         pool.shutdown(wait=True, cancel_futures=True)
     if stop.is_set():
         raise KeyboardInterrupt
+
+
+def _report_ended(futures: dict, on_done: Callable) -> None:
+    """After Ctrl-C and the pool's shutdown: report each run that ended meanwhile."""
+    for future, (job, _) in futures.items():
+        if not future.done() or future.cancelled() or future.exception() is not None:
+            continue  # never started, or died: its run.json says how far it got
+        if (outcome := future.result()) is not None:
+            on_done(job, outcome, None)
 
 
 _STOP: Any = None  # the comparison's stop event, in a pool worker

@@ -452,3 +452,33 @@ def test_a_stopped_comparison_starts_no_queued_job(tmp_path, monkeypatch):
     monkeypatch.setattr(compare, "run_job", lambda job: {"name": job.name, "state": "interrupted"})
     assert compare._run_unless_stopped(job)["state"] == "interrupted"
     assert stop.is_set()  # set in the worker, before it takes the next job
+
+
+def test_pool_records_the_runs_that_end_after_ctrl_c(tmp_path):
+    """Ctrl-C in the parent: the runs already running end and are reported, like their
+    run.json says; the queued ones start not at all."""
+    plan = compare.Plan(
+        envs=["cliff"],
+        methods=["mc"],
+        seeds=3,
+        tabular=True,
+        overrides=["tabular.episodes=60", "tabular.eval_every=20"],
+    )
+    jobs = compare.build_jobs(plan, tmp_path)
+    for job in jobs:
+        job.run_dir.mkdir(parents=True)
+    ended = []
+
+    def poll(pending):
+        if any(compare.read_status(job.run_dir).get("state") == "running" for job in jobs):
+            raise KeyboardInterrupt  # as Ctrl-C reaches the parent
+
+    def on_done(job, outcome, error):
+        ended.append((job.name, outcome["state"] if outcome else None, error))
+
+    with pytest.raises(KeyboardInterrupt):
+        compare._run_pool(jobs, 2, on_done, poll, interval=0.05)
+    states = {job.name: compare.read_status(job.run_dir).get("state") for job in jobs}
+    assert ended, states
+    assert sorted(ended) == sorted((n, "done", None) for n, s in states.items() if s == "done")
+    assert states[jobs[2].name] is None  # queued behind the two workers: never started
