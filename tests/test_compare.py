@@ -455,8 +455,8 @@ def test_a_stopped_comparison_starts_no_queued_job(tmp_path, monkeypatch):
 
 
 def test_pool_records_the_runs_that_end_after_ctrl_c(tmp_path):
-    """Ctrl-C in the parent: the runs already running end and are reported, like their
-    run.json says; the queued ones start not at all."""
+    """Ctrl-C in the parent: the runs already running end and are reported as their
+    run.json says (that queued ones then start not at all is the test above)."""
     plan = compare.Plan(
         envs=["cliff"],
         methods=["mc"],
@@ -481,4 +481,3 @@ def test_pool_records_the_runs_that_end_after_ctrl_c(tmp_path):
     states = {job.name: compare.read_status(job.run_dir).get("state") for job in jobs}
     assert ended, states
     assert sorted(ended) == sorted((n, "done", None) for n, s in states.items() if s == "done")
-    assert states[jobs[2].name] is None  # queued behind the two workers: never started
