@@ -480,14 +480,12 @@ def _run_pool(
             poll([job for job, _ in futures.values()])
     except KeyboardInterrupt:
         stop.set()
-        # The running runs end (writing their checkpoints) before the pool shuts down;
-        # record how they ended, or the call's summary would miss them.
-        pool.shutdown(wait=True, cancel_futures=True)
-        _report_ended(futures, on_done)
         raise
     finally:
         # Without cancel_futures the pool's shutdown would run every queued job first.
-        pool.shutdown(wait=True, cancel_futures=True)
+        pool.shutdown(wait=True, cancel_futures=True)  # the running runs end, checkpointed
+        if stop.is_set():  # record how they ended, or the call's summary would miss them
+            _report_ended(futures, on_done)
     if stop.is_set():
         raise KeyboardInterrupt
 
