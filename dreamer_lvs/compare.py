@@ -371,7 +371,9 @@ class Progress:
 
     def finished(self, job: Job, state: str, detail: str = "") -> None:
         self.state[job.name] = state
-        self._advance(job.name, 1.0)
+        # An interrupted run keeps the steps it did: counting it whole made the ETA
+        # printed at a Ctrl-C hours short (two half-done runs read as two runs done).
+        self._advance(job.name, _done_fraction(job) if state == "interrupted" else 1.0)
         self.line(f"{state:<8} {job.name}" + (f"  {detail}" if detail else ""))
         self._postfix()
 

@@ -346,6 +346,13 @@ def test_progress_of_a_running_run(tmp_path, capsys):
     assert progress.bar.n == pytest.approx(0.4)
     meter = progress.bar.format_meter(**{**progress.bar.format_dict, "elapsed": 100})
     assert "<05:00" in meter  # 0.2 runs in 100 s, 0.6 to go: 300 s (not 0.4 in 100 s: 150 s)
+    # Stopped with Ctrl-C: the run counts for the steps it did, not as a run done.
+    again = compare.Progress([job], every=0.0)
+    again.finished(job, "interrupted")
+    assert again.bar.n == pytest.approx(0.4)
+    again.finished(job, "done")
+    assert again.bar.n == pytest.approx(1.0)
+    again.close()
 
 
 def test_ray_backend_same_report_layout(run_cli, local_run):
