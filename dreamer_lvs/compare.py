@@ -312,9 +312,15 @@ def _run_tabular(job: Job) -> float:
 
 
 def _done_fraction(job: Job) -> float:
-    """The share of a run's env steps already in its folder (a resumed run), below 1."""
+    """The share of a run's env steps already in its folder (a resumed run), below 1: the
+    larger of ``metrics.jsonl``'s last record and the step a stopped run's
+    ``results.json`` gives (up to ``log_every`` steps later, all done before this call)."""
     steps = progress_of(job)
-    return min(steps[0] / steps[1], 0.99) if steps else 0.0
+    if steps is None:
+        return 0.0
+    stopped = (read_results(job.run_dir) or {}).get("env_steps", 0)
+    done = max(steps[0], stopped if isinstance(stopped, int) else 0)
+    return min(done / steps[1], 0.99)
 
 
 class Progress:

@@ -347,9 +347,12 @@ def test_progress_of_a_running_run(tmp_path, capsys):
     meter = progress.bar.format_meter(**{**progress.bar.format_dict, "elapsed": 100})
     assert "<05:00" in meter  # 0.2 runs in 100 s, 0.6 to go: 300 s (not 0.4 in 100 s: 150 s)
     # Stopped with Ctrl-C: the run counts for the steps it did, not as a run done.
+    # A run stopped at step 90 after its last record at 80: the bar starts at 90.
+    (job.run_dir / "results.json").write_text(json.dumps({"env_steps": 90}))
     again = compare.Progress([job], every=0.0)
+    assert again.bar.initial == pytest.approx(0.45)
     again.finished(job, "interrupted")
-    assert again.bar.n == pytest.approx(0.4)
+    assert again.bar.n == pytest.approx(0.45)
     again.finished(job, "done")
     assert again.bar.n == pytest.approx(1.0)
     again.close()
