@@ -314,9 +314,12 @@ def _run_tabular(job: Job) -> float:
 def _done_fraction(job: Job) -> float:
     """The share of a run's env steps already in its folder (a resumed run), below 1: the
     larger of ``metrics.jsonl``'s last record and the step a stopped run's
-    ``results.json`` gives (up to ``log_every`` steps later, all done before this call)."""
+    ``results.json`` gives (up to ``log_every`` steps later, all done before this call).
+    A run without a checkpoint starts again from scratch (its folder is cleared): 0."""
+    from dreamer_lvs.checkpoint import FILENAME
+
     steps = progress_of(job)
-    if steps is None:
+    if steps is None or not (job.run_dir / FILENAME).is_file():
         return 0.0
     stopped = (read_results(job.run_dir) or {}).get("env_steps", 0)
     done = max(steps[0], stopped if isinstance(stopped, int) else 0)

@@ -329,8 +329,13 @@ def test_progress_of_a_running_run(tmp_path, capsys):
     lines = [json.dumps({"env_step": s}) for s in (20, 40)]
     (job.run_dir / "metrics.jsonl").write_text("\n".join(lines) + '\n{"env_st')  # torn tail
     assert compare.progress_of(job) == (40, 200)
+    # No checkpoint (a checkout without the untracked files): the run starts again, at 0.
+    fresh = compare.Progress([job], every=0.0)
+    assert fresh.bar.initial == 0
+    fresh.close()
     # A resumed run: the 40 steps of an earlier call are on the bar from the start but
     # not in its rate (average rate over this call's steps only: the ETA).
+    (job.run_dir / "checkpoint.pt").write_bytes(b"resumable")
     progress = compare.Progress([job], every=0.0)
     assert progress.bar.initial == pytest.approx(0.2) and progress.bar.smoothing == 0
     compare.write_status(job, "running", attempts=1)

@@ -34,6 +34,22 @@ def test_chunks_written_with_exact_counts(tmp_path):
     assert not list(tmp_path.glob("*.tmp"))  # atomic writes leave no temp files
 
 
+def test_chunks_are_compressed_and_stored_chunks_still_load(tmp_path):
+    frame = np.zeros((32, 32, 3), np.uint8)  # a grid world's frame: mostly one colour
+    replay = Replay(capacity=100, length=4, seed=0, directory=tmp_path, chunk=10)
+    for i in range(10):
+        replay.add({**step(i), "image": frame + i})
+    (path,) = Replay.chunk_files(tmp_path)
+    assert path.stat().st_size < 10 * frame.nbytes / 10
+    with np.load(path) as npz:  # an earlier version's uncompressed chunk, same arrays
+        arrays = {k: npz[k] for k in npz.files}
+    np.savez(tmp_path / "chunk-000001.npz", **arrays)
+    fresh = Replay(capacity=100, length=4, seed=0, directory=tmp_path, chunk=10)
+    assert fresh.load() == 20
+    assert np.array_equal(fresh.data["image"][10:20], fresh.data["image"][:10])
+    assert fresh.data["image"][19].max() == 9
+
+
 def test_load_restores_stream_and_respects_limit(tmp_path):
     replay = Replay(capacity=100, length=4, seed=0, directory=tmp_path, chunk=10)
     for i in range(30):
