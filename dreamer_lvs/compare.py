@@ -311,19 +311,29 @@ def _run_tabular(job: Job) -> float:
 # -------------------------------------------------------------------- progress
 
 
-def _done_fraction(job: Job) -> float:
-    """The share of a run's env steps already in its folder (a resumed run), below 1: the
-    larger of ``metrics.jsonl``'s last record and the step a stopped run's
-    ``results.json`` gives (up to ``log_every`` steps later, all done before this call).
-    A run without a checkpoint starts again from scratch (its folder is cleared): 0."""
+def steps_in_folder(job: Job) -> int:
+    """Env steps an earlier call left in a Dreamer run's folder: the larger of
+    ``metrics.jsonl``'s last record and the step a stopped run's ``results.json`` gives
+    (up to ``log_every`` steps later); 0 for tabular runs and empty folders."""
+    steps = progress_of(job)
+    if steps is None:
+        return 0
+    stopped = (read_results(job.run_dir) or {}).get("env_steps", 0)
+    return max(steps[0], stopped if isinstance(stopped, int) else 0)
+
+
+def has_checkpoint(job: Job) -> bool:
     from dreamer_lvs.checkpoint import FILENAME
 
-    steps = progress_of(job)
-    if steps is None or not (job.run_dir / FILENAME).is_file():
+    return (job.run_dir / FILENAME).is_file()
+
+
+def _done_fraction(job: Job) -> float:
+    """The share of a run's env steps already in its folder (a resumed run), below 1. A
+    run without a checkpoint starts again from scratch (its folder is cleared): 0."""
+    if not has_checkpoint(job):
         return 0.0
-    stopped = (read_results(job.run_dir) or {}).get("env_steps", 0)
-    done = max(steps[0], stopped if isinstance(stopped, int) else 0)
-    return min(done / steps[1], 0.99)
+    return min(steps_in_folder(job) / job.cfg.train.steps, 0.99)
 
 
 class Progress:
@@ -359,6 +369,10 @@ class Progress:
     def line(self, text: str) -> None:
         if not self.quiet:
             self.bar.write(text, file=sys.stderr)
+
+    def warn(self, text: str) -> None:
+        """A warning, shown with ``--quiet`` too."""
+        self.bar.write(f"dreamer-lvs: warning: {text}", file=sys.stderr)
 
     def _postfix(self) -> None:
         counts = {s: 0 for s in STATES}
@@ -634,6 +648,9 @@ def compare(
     progress = Progress(todo, every=progress_every, quiet=quiet)
     if skipped and not quiet:
         progress.line(f"skipped  {len(skipped)} finished run(s)")
+    for job in todo:  # e.g. a checkout that lacks the untracked checkpoints: say so
+        if (lost := steps_in_folder(job)) and not has_checkpoint(job):
+            progress.warn(f"{job.name} has no checkpoint: its {lost:,} env steps are redone")
     summary: dict[str, Any] = {"skipped": skipped, "done": [], "interrupted": [], "failed": []}
 
     def on_done(job: Job, outcome: dict[str, Any] | None, error: str | None) -> None:

@@ -281,6 +281,15 @@ def test_local_backend_then_resume(run_cli, local_run):
     ]
     calls = json.loads((out / "compare.json").read_text())["calls"]
     assert [c["skipped"] for c in calls] == [0, 1, 0]
+    # A folder without its checkpoint (a fresh checkout): one line says the run starts again.
+    (dreamer / "checkpoint.pt").unlink()
+    code, stdout, err = tiny_compare(run_cli, out, "--steps", "120", "--jobs", "1")
+    assert code == 0, err
+    warning = "warning: cliff/dreamer/gamma1/seed0 has no checkpoint: its 90 env steps are redone"
+    assert err.count("warning:") == 1 and warning in err  # --quiet: no other line; lvs resumed
+    assert not (dreamer / "marker").exists()  # cleared, then run from step 0
+    steps = [e["env_step"] for e in read_jsonl(dreamer / "evals.jsonl")]
+    assert steps == [30, 60, 90, 120]
 
 
 def test_a_variant_into_the_same_folder_is_refused(run_cli, local_run):
