@@ -281,10 +281,9 @@ def _clear(run_dir: Path) -> None:
 
 
 def _run_dreamer(job: Job) -> tuple[float | None, bool]:
-    from dreamer_lvs.checkpoint import FILENAME
     from dreamer_lvs.trainer import Trainer
 
-    resume = (job.run_dir / FILENAME).is_file()
+    resume = has_checkpoint(job)
     if not resume:
         _clear(job.run_dir)
     trainer = Trainer(job.cfg, job.run_dir, resume=resume, progress=False)
