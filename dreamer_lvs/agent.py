@@ -209,13 +209,25 @@ class Agent(nn.Module):
         return self.env_action(action), action, (state, action)
 
     @torch.no_grad()
+    def encode_batch(self, obs: dict[str, np.ndarray], chunk: int = 256) -> torch.Tensor:
+        """Embeddings ``(M, E)`` of M observations ``(M, ...)``, ``chunk`` at a time."""
+        m = len(next(iter(obs.values())))
+        parts = []
+        for i in range(0, m, chunk):
+            part = {
+                k: torch.as_tensor(v[i : i + chunk], device=self.device) for k, v in obs.items()
+            }
+            with self.autocast():
+                parts.append(self.wm.encode(part).float())
+        return torch.cat(parts)
+
+    @torch.no_grad()
     def greedy_actions_along(
         self,
         obs: dict[str, np.ndarray],
         paths: np.ndarray,
         actions: np.ndarray,
         ends: np.ndarray,
-        chunk: int = 256,
     ) -> np.ndarray:
         """Greedy discrete actions at the ends of observed paths, as the acting loop
         would take them there (the model state carries the path's history).
@@ -230,22 +242,22 @@ class Agent(nn.Module):
         Returns:
             ``(N,)`` int greedy actions.
         """
+        return self.greedy_states_along(self.encode_batch(obs), paths, actions, ends)[1]
+
+    @torch.no_grad()
+    def greedy_states_along(
+        self, embed: torch.Tensor, paths: np.ndarray, actions: np.ndarray, ends: np.ndarray
+    ) -> tuple[State, np.ndarray]:
+        """As :meth:`greedy_actions_along` from embeddings ``(M, E)``, with the model
+        states at the path ends (batch N), from which :meth:`greedy_step` goes on."""
         if not self.discrete:
             raise ValueError("greedy_actions_along needs a discrete action space")
-        m = len(next(iter(obs.values())))
-        parts = []
-        for i in range(0, m, chunk):
-            part = {
-                k: torch.as_tensor(v[i : i + chunk], device=self.device) for k, v in obs.items()
-            }
-            with self.autocast():
-                parts.append(self.wm.encode(part))
-        embed = torch.cat(parts)  # (M, E)
         paths = torch.as_tensor(paths, device=self.device).long()  # (N, T+1)
         actions = torch.as_tensor(actions, device=self.device).long()  # (N, T)
         ends = torch.as_tensor(ends, device=self.device).long()  # (N,)
         n = paths.shape[0]
         state = self.wm.rssm.initial(n)
+        kept = {k: v.float().clone() for k, v in state.items()}
         prev = torch.zeros(n, self.actions, device=self.device)
         out = torch.zeros(n, dtype=torch.long, device=self.device)
         for t in range(int(ends.max()) + 1 if n else 0):
@@ -259,9 +271,25 @@ class Agent(nn.Module):
                     feat = self.wm.rssm.feature(state)[here]
                     out[here] = self.behavior.policy(feat, greedy=True).argmax(-1)
             state = {k: v.float() for k, v in state.items()}
+            for k, v in state.items():
+                kept[k][here] = v[here]
             if t < actions.shape[1]:
                 prev = F.one_hot(actions[:, t].clamp(min=0), self.actions).float()
-        return out.cpu().numpy()
+        return kept, out.cpu().numpy()
+
+    @torch.no_grad()
+    def greedy_step(
+        self, state: State, actions: np.ndarray, embed: torch.Tensor
+    ) -> tuple[State, np.ndarray]:
+        """One greedy acting step for a batch of N model states: ``actions`` ``(N,)`` int
+        led to the states embedded as ``embed`` ``(N, E)``; returns the new model states
+        and the greedy actions there ``(N,)``."""
+        prev = F.one_hot(torch.as_tensor(actions, device=self.device).long(), self.actions)
+        first = torch.zeros(len(actions), dtype=torch.bool, device=self.device)
+        with self.autocast():
+            state, _ = self.wm.rssm.obs_step(state, prev.float(), embed, first, greedy=True)
+            out = self.behavior.policy(self.wm.rssm.feature(state), greedy=True).argmax(-1)
+        return {k: v.float() for k, v in state.items()}, out.cpu().numpy()
 
     def env_action(self, action: torch.Tensor):
         """Model action ``(1, A)`` -> an action of the environment's space."""

@@ -420,6 +420,7 @@ def cmd_eval(args: argparse.Namespace) -> int:
         "success_rate": success,
         "episodes": len(episodes),
         "trap_states": result["trap_states"],
+        "trap_states_held": result["trap_states_held"],
         "cycle_rate": result["cycle_rate"],
         "revisit_precision": result["revisit_precision"],
         "revisit_recall": result["revisit_recall"],
@@ -430,6 +431,8 @@ def cmd_eval(args: argparse.Namespace) -> int:
     else:
         rate = "n/a" if success is None else f"{success:.2f}"
         traps = "n/a" if out["trap_states"] is None else str(out["trap_states"])
+        if out["trap_states_held"] is not None:
+            traps += f" ({out['trap_states_held']} held)"
         cycles = "n/a" if out["cycle_rate"] is None else f"{out['cycle_rate']:.2f}"
         print(
             f"{cfg.env.name}: greedy return {out['mean_return']:.3f} +- {out['std_return']:.3f}"

@@ -5,6 +5,10 @@ start state, and the latent revisit detector scored against the world's oracle k
   of the path its own greedy policy takes there from the start (``greedy_grid_policy``),
   goes through the exact trap analysis of Definition 2 (``traps.find_traps``):
   ``trap_states`` is the number of states inside transient traps of that policy.
+  That policy reads one action per state, where the recurrent agent may act otherwise
+  on a later visit: ``trap_states_held`` counts the trap states the agent, arriving
+  with its own history, can stay inside until the time limit (``traps.held_states``);
+  the others are detours it leaves.
   ``ta``'s policy depends on the time, so its policy graph over positions is not
   defined; as for the tabular agents its trap flag comes from the cycle detector and
   ``trap_states`` is None.
@@ -17,13 +21,21 @@ start state, and the latent revisit detector scored against the world's oracle k
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 import torch
 
 from dreamer_lvs.revisit import LATENT_MODES, PairCounts, key_id, same_state
-from dreamer_lvs.traps import detect_cycle, find_traps, paths_to, policy_paths, shortest_paths
+from dreamer_lvs.traps import (
+    detect_cycle,
+    find_traps,
+    held_states,
+    paths_to,
+    policy_paths,
+    shortest_paths,
+)
 from dreamer_lvs.world_model import ObsSpec
 
 
@@ -79,6 +91,18 @@ def greedy_grid_policy(agent, env) -> np.ndarray | None:
       (``traps.shortest_paths``); a state no path reaches gets its first-step action (a
       fresh model state, which only the start ever has in an episode).
     """
+    found = _grid_policy(agent, env)
+    return None if found is None else found.policy
+
+
+@dataclass
+class _GridPolicy:
+    policy: np.ndarray  # (S,) greedy action per state
+    tree: tuple  # (parent, action, depth) of the first paths (traps.policy_paths)
+    embed: torch.Tensor  # (S, E) the states' observations embedded
+
+
+def _grid_policy(agent, env) -> _GridPolicy | None:
     base = env.unwrapped
     if not hasattr(base, "model") or not hasattr(base, "observe"):
         return None
@@ -86,23 +110,47 @@ def greedy_grid_policy(agent, env) -> np.ndarray | None:
     spec = ObsSpec.from_space(env.observation_space)
     obs = [spec.split(base.observe(s)) for s in model.states]
     batch = {k: np.stack([o[k] for o in obs]) for k in obs[0]}
+    embed = agent.encode_batch(batch)
 
     def greedy(paths, acts, ends):
-        return agent.greedy_actions_along(batch, paths, acts, ends)
+        return agent.greedy_states_along(embed, paths, acts, ends)[1]
 
-    *_, policy = policy_paths(model.P, model.start, model.terminal, greedy)
+    *tree, policy = policy_paths(model.P, model.start, model.terminal, greedy)
     rest = np.flatnonzero(policy < 0)
     if len(rest):
-        tree = shortest_paths(model.P, model.start, model.terminal)
-        policy[rest] = greedy(*paths_to(*tree, rest))
-    return policy
+        short = shortest_paths(model.P, model.start, model.terminal)
+        policy[rest] = greedy(*paths_to(*short, rest))
+    return _GridPolicy(policy, tuple(tree), embed)
+
+
+def held_trap_states(agent, env, found: _GridPolicy, trap: frozenset[int]) -> int:
+    """How many states of ``trap`` the agent, arriving with its own history, can stay
+    inside until the time limit (``traps.held_states``): the traps that are not one-lap
+    detours of a policy with memory."""
+    model = env.unwrapped.model()
+    horizon = env.spec.max_episode_steps if env.spec is not None else None
+    if horizon is None:
+        raise ValueError("the trap check needs the world's time limit (max_episode_steps)")
+
+    def begin(states):
+        return agent.greedy_states_along(found.embed, *paths_to(*found.tree, states))
+
+    def step(carry, rows, actions, states):
+        rows = torch.as_tensor(rows, device=agent.device)
+        carry = {k: v[rows] for k, v in carry.items()}
+        index = torch.as_tensor(states, device=found.embed.device)
+        return agent.greedy_step(carry, actions, found.embed[index])
+
+    depth = found.tree[2]
+    return len(held_states(model.P, trap, depth, horizon, begin, step))
 
 
 def evaluate(agent, env, episodes: int, seed: int, cfg=None) -> dict[str, Any]:
     """Greedy episodes and the trap, cycle and revisit figures of one evaluation.
 
     Returns:
-        ``{"episodes": [...], "trap_states", "trap", "cycle_rate", "start_values",
+        ``{"episodes": [...], "trap_states", "trap", "trap_states_held", "cycle_rate",
+        "start_values",
         "revisit_precision", "revisit_recall", "revisit_pairs"}``.
     """
     eps = run_episodes(agent, env, episodes, seed)
@@ -113,13 +161,14 @@ def evaluate(agent, env, episodes: int, seed: int, cfg=None) -> dict[str, Any]:
     ]
     cycle_rate = float(np.mean(cycles)) if cycles else None
     method = cfg.train.method if cfg is not None else "dreamer"
-    trap_states, trap = None, None
+    trap_states, trap, held = None, None, None
     if method != "ta":
-        policy = greedy_grid_policy(agent, env)
-        if policy is not None:
+        found = _grid_policy(agent, env)
+        if found is not None:
             model = env.unwrapped.model()
-            report = find_traps(model.P, policy, model.terminal, model.start)
+            report = find_traps(model.P, found.policy, model.terminal, model.start)
             trap_states, trap = len(report.transient_states), report.has_transient_trap
+            held = held_trap_states(agent, env, found, report.transient_states)
     if trap is None and cycle_rate is not None:
         trap = cycle_rate > 0
     counts = revisit_counts(eps, cfg)
@@ -129,6 +178,7 @@ def evaluate(agent, env, episodes: int, seed: int, cfg=None) -> dict[str, Any]:
         ],
         "trap_states": trap_states,
         "trap": trap,
+        "trap_states_held": held,
         "cycle_rate": cycle_rate,
         "start_values": eps[0]["start_values"] if eps else None,
         "revisit_precision": None if counts is None else counts.precision,

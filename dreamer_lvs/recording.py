@@ -54,6 +54,7 @@ CURVE_KEYS = (
     "mean_return",
     "success_rate",
     "trap_states",
+    "trap_states_held",
     "cycle_rate",
     "start_v",
     "start_q_max",

@@ -345,7 +345,8 @@ class Trainer:
             "returns": returns,
             "lengths": [e["length"] for e in episodes],
         }
-        for key in ("trap_states", "trap", "cycle_rate", "revisit_precision", "revisit_recall"):
+        keys = ("trap_states", "trap", "trap_states_held", "cycle_rate")
+        for key in (*keys, "revisit_precision", "revisit_recall"):
             record[key] = result[key]
         record["revisit_pairs"] = result["revisit_pairs"]
         values = result["start_values"] or {}

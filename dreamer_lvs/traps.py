@@ -210,6 +210,71 @@ def find_traps(
     return TrapReport(tuple(traps), tuple(transient), reachable)
 
 
+def held_states(
+    P: np.ndarray,
+    trap: frozenset[int],
+    depth: np.ndarray,
+    horizon: int,
+    begin,
+    step,
+    cap: int = 8,
+) -> frozenset[int]:
+    """The states of a trap that a policy with memory, arriving there with its own
+    history, can stay inside for the rest of the episode.
+
+    :func:`policy_paths` reads the action of a state once, at the end of the first path
+    that reaches it; a recurrent agent may take a different action on its next visit,
+    so a trap of that one-action-per-state policy may be a detour the agent leaves. From
+    each trap state, at its first arrival, the policy goes on with its history through
+    the exact model, branching over every successor that stays inside the trap (the most
+    probable ``cap`` continuations per state); the state is held when some continuation
+    is still inside at the time limit.
+
+    Args:
+        P: ``(S, A, S)`` transition probabilities.
+        trap: the states of one or more traps.
+        depth: ``(S,)`` the step of each state's first arrival (``policy_paths``).
+        horizon: the episode's time limit (actions per episode).
+        begin: ``begin(states (N,)) -> (carry, actions (N,))``, the policy's memory and
+            action at each state's first arrival.
+        step: ``step(carry, rows (N,), actions (N,), states (N,)) -> (carry, actions)``:
+            the memory of ``rows``, after ``actions`` led to ``states``, and the actions
+            there.
+
+    Returns:
+        The held states (a subset of ``trap``).
+    """
+    origin = np.array(sorted(trap), dtype=np.int64)  # (N,) the branch's trap state
+    if not len(origin):
+        return frozenset()
+    where = origin.copy()  # (N,) current state of each branch
+    left = horizon - depth[origin]  # (N,) actions the episode has left
+    prob = np.ones(len(origin))
+    carry, acts = begin(origin)
+    inside = np.zeros(P.shape[0], dtype=bool)
+    inside[origin] = True
+    held: set[int] = set(origin[left <= 0].tolist())
+    live = left > 0
+    while live.any():
+        rows, nxt, p = [], [], []
+        for i in np.flatnonzero(live):
+            for t in np.flatnonzero((P[where[i], acts[i]] > 0) & inside):
+                rows.append(i), nxt.append(int(t)), p.append(prob[i] * P[where[i], acts[i], t])
+        if not rows:
+            break
+        rows, nxt, p = np.array(rows), np.array(nxt), np.array(p)
+        keep = np.zeros(len(rows), dtype=bool)
+        for o in np.unique(origin[rows]):  # the most probable continuations of each state
+            mine = np.flatnonzero(origin[rows] == o)
+            keep[mine[np.argsort(-p[mine], kind="stable")[:cap]]] = True
+        rows, nxt, p = rows[keep], nxt[keep], p[keep]
+        carry, acts = step(carry, rows, acts[rows], nxt)
+        origin, where, prob, left = origin[rows], nxt, p, left[rows] - 1
+        held.update(origin[left <= 0].tolist())
+        live = (left > 0) & ~np.isin(origin, list(held))
+    return frozenset(int(s) for s in held)
+
+
 def detect_cycle(
     keys: Sequence[Hashable], rewards: Sequence[float], truncated: bool, min_visits: int = 3
 ) -> list[Hashable] | None:

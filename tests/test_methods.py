@@ -128,6 +128,7 @@ def test_eval_json_reports_traps_and_cycles(run_cli, tmp_path):
     assert code == 0, err
     result = json.loads(out)
     assert isinstance(result["trap_states"], int) and result["trap_states"] >= 0
+    assert 0 <= result["trap_states_held"] <= result["trap_states"]
     assert 0.0 <= result["cycle_rate"] <= 1.0
     assert set(result["start_values"]) == {"q_rv", "q_lv"}
 
@@ -179,6 +180,41 @@ def test_greedy_actions_along_paths_match_the_acting_loop(method):
             if t < ends[n]:  # the path's action, not the agent's, led to the next state
                 forced = torch.nn.functional.one_hot(torch.tensor([actions[n, t]]), 4).float()
                 carry = (state, forced)
+        assert got[n] == action, n
+
+
+def test_greedy_step_goes_on_from_the_path_ends_as_the_acting_loop():
+    """The held-trap check continues the paths' model states one step at a time."""
+    from dreamer_lvs.trainer import build_agent
+
+    cfg = load_config(
+        [Path(__file__).parents[1] / "configs" / "size" / "tiny.yaml"],
+        ["env.obs=vector", "train.method=lvs"],
+    )
+    torch.manual_seed(0)
+    env = make_env(cfg)
+    agent = build_agent(cfg, env, torch.device("cpu"))
+    agent.eval()
+    base, model = env.unwrapped, env.unwrapped.model()
+    obs = {"vector": np.stack([base.observe(s) for s in model.states]).astype(np.float32)}
+    rng = np.random.default_rng(1)
+    paths, actions = rng.integers(0, model.num_states, (4, 3)), rng.integers(0, 4, (4, 2))
+    ends = np.array([0, 1, 2, 2])
+    embed = agent.encode_batch(obs)
+    state, first = agent.greedy_states_along(embed, paths, actions, ends)
+    assert (first == agent.greedy_actions_along(obs, paths, actions, ends)).all()
+    rows, nxt = np.array([3, 0, 0]), rng.integers(0, model.num_states, 3)
+    state = {k: v[torch.as_tensor(rows)] for k, v in state.items()}
+    _, got = agent.greedy_step(state, first[rows], embed[torch.as_tensor(nxt)])
+    for n, r in enumerate(rows):
+        carry = agent.initial_carry()
+        for t in range(ends[r] + 1):
+            action, model_action, (state_t, _) = agent.act(
+                {"vector": obs["vector"][paths[r, t]]}, t == 0, carry, greedy=True
+            )
+            forced = actions[r, t] if t < ends[r] else action  # the path's action, then its own
+            carry = (state_t, torch.nn.functional.one_hot(torch.tensor([forced]), 4).float())
+        action, *_ = agent.act({"vector": obs["vector"][nxt[n]]}, False, carry, greedy=True)
         assert got[n] == action, n
 
 

@@ -183,11 +183,12 @@ def test_eval_json_and_text(run_cli, tmp_path):
     assert code == 0, err
     data = json.loads(out)
     assert set(data) == {
-        "mean_return", "std_return", "success_rate", "episodes", "trap_states", "cycle_rate",
-        "revisit_precision", "revisit_recall", "start_values",
+        "mean_return", "std_return", "success_rate", "episodes", "trap_states",
+        "trap_states_held", "cycle_rate", "revisit_precision", "revisit_recall", "start_values",
     }  # fmt: skip
     assert data["episodes"] == 3 and 0.0 <= data["success_rate"] <= 1.0
     assert isinstance(data["trap_states"], int) and 0.0 <= data["cycle_rate"] <= 1.0
+    assert 0 <= data["trap_states_held"] <= data["trap_states"]
     assert set(data["start_values"]) == {"v"}
     code, out, _ = run_cli(["eval", str(run_dir), "--episodes", "2"])
     assert code == 0 and "success rate" in out and "trap states" in out

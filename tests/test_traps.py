@@ -281,3 +281,80 @@ def test_policy_paths_take_the_most_probable_path_among_equals():
         P, 0, np.array([False, False, False, True]), memoryless(np.zeros(4, dtype=int))
     )
     assert depth.tolist() == [0, 1, 1, 2] and parent[3] == 2
+
+
+def visit_counting(leave_on: dict[int, int]):
+    """``held_states``' callbacks for a policy with memory on TWO_CYCLE-like worlds: action
+    0 (stay in the loop) until its ``leave_on[s]``-th visit of state s, then action 1.
+    The memory of a branch is its visit counts."""
+
+    def act(counts, s):
+        return 1 if counts.get(s, 0) >= leave_on.get(s, 10**9) else 0
+
+    def begin(states):
+        carry = [{int(s): 1} for s in states]
+        return carry, np.array([act(c, int(s)) for c, s in zip(carry, states, strict=True)])
+
+    def step(carry, rows, actions, states):
+        out = []
+        for r, s in zip(rows, states, strict=True):
+            counts = dict(carry[r])
+            counts[int(s)] = counts.get(int(s), 0) + 1
+            out.append(counts)
+        return out, np.array([act(c, int(s)) for c, s in zip(out, states, strict=True)])
+
+    return begin, step
+
+
+def test_held_states_of_a_memoryless_loop_are_the_whole_trap():
+    from dreamer_lvs.traps import held_states
+
+    begin, step = visit_counting({})  # never leaves
+    depth = np.array([0, 1, -1])
+    held = held_states(TWO_CYCLE, frozenset({0, 1}), depth, 100, begin, step)
+    assert held == frozenset({0, 1})
+
+
+def test_a_one_lap_detour_is_not_held():
+    """The policy loops 0 -> 1 -> 0 once and leaves for the goal on its second visit of 0:
+    a trap of the one-action-per-state reading, but the agent does not stay in it."""
+    from dreamer_lvs.traps import held_states
+
+    begin, step = visit_counting({0: 2})
+    depth = np.array([0, 1, -1])
+    assert held_states(TWO_CYCLE, frozenset({0, 1}), depth, 100, begin, step) == frozenset()
+
+
+def test_the_time_limit_ends_a_long_detour_inside_the_trap():
+    """Leaving on the third visit of 0 takes 5 actions from 0 (0 1 0 1 0, then out) and 6
+    from 1 (first reached at step 1; its memory starts there): held while the episode
+    has no more actions left than that."""
+    from dreamer_lvs.traps import held_states
+
+    begin, step = visit_counting({0: 3})
+    depth = np.array([0, 1, -1])
+    trap = frozenset({0, 1})
+    assert held_states(TWO_CYCLE, trap, depth, 4, begin, step) == trap
+    assert held_states(TWO_CYCLE, trap, depth, 5, begin, step) == frozenset({1})
+    assert held_states(TWO_CYCLE, trap, depth, 6, begin, step) == frozenset({1})
+    assert held_states(TWO_CYCLE, trap, depth, 7, begin, step) == frozenset()
+
+
+# From 0, action 0 slips to 1 (p 0.9) or 2 (p 0.1); 1 and 2 go back to 0 under action 0;
+# action 1 from 1 reaches the goal 3 (from 0 and 2 it stays).
+SLIPPERY = np.zeros((4, 2, 4))
+SLIPPERY[0, 0, 1], SLIPPERY[0, 0, 2], SLIPPERY[1, 0, 0], SLIPPERY[2, 0, 0] = 0.9, 0.1, 1, 1
+SLIPPERY[1, 1, 3], SLIPPERY[0, 1, 0], SLIPPERY[2, 1, 2] = 1, 1, 1
+
+
+def test_held_states_branch_over_the_successors_inside_the_trap():
+    """The policy leaves from 1 on its second visit; the rare slip to 2 keeps it inside
+    (0 -> 2 -> 0 -> 2 ...), so every state is held, unless only the most probable
+    continuation is followed (``cap=1``), which always goes through 1."""
+    from dreamer_lvs.traps import held_states
+
+    begin, step = visit_counting({1: 2})
+    depth, trap = np.array([0, 1, 1, -1]), frozenset({0, 1, 2})
+    assert held_states(SLIPPERY, trap, depth, 50, begin, step) == trap
+    assert held_states(SLIPPERY, trap, depth, 50, begin, step, cap=1) == frozenset()
+    assert held_states(SLIPPERY, frozenset(), depth, 50, begin, step) == frozenset()
