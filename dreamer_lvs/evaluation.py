@@ -6,9 +6,9 @@ start state, and the latent revisit detector scored against the world's oracle k
   goes through the exact trap analysis of Definition 2 (``traps.find_traps``):
   ``trap_states`` is the number of states inside transient traps of that policy.
   That policy reads one action per state, where the recurrent agent may act otherwise
-  on a later visit: ``trap_states_held`` counts the trap states the agent, arriving
-  with its own history, can stay inside until the time limit (``traps.held_states``);
-  the others are detours it leaves.
+  on a later visit: ``trap_states_held`` counts the trap states from which the agent,
+  arriving with its own history, can end the episode in a closed cycle
+  (``traps.held_states``); the others are detours it leaves.
   ``ta``'s policy depends on the time, so its policy graph over positions is not
   defined; as for the tabular agents its trap flag comes from the cycle detector and
   ``trap_states`` is None.
@@ -124,8 +124,8 @@ def _grid_policy(agent, env) -> _GridPolicy | None:
 
 
 def held_trap_states(agent, env, found: _GridPolicy, trap: frozenset[int]) -> int:
-    """How many states of ``trap`` the agent, arriving with its own history, can stay
-    inside until the time limit (``traps.held_states``): the traps that are not one-lap
+    """How many states of ``trap`` the agent, arriving with its own history, can end the
+    episode in a closed cycle from (``traps.held_states``): the traps that are not
     detours of a policy with memory."""
     model = env.unwrapped.model()
     horizon = env.spec.max_episode_steps if env.spec is not None else None
@@ -142,7 +142,8 @@ def held_trap_states(agent, env, found: _GridPolicy, trap: frozenset[int]) -> in
         return agent.greedy_step(carry, actions, found.embed[index])
 
     depth = found.tree[2]
-    return len(held_states(model.P, trap, depth, horizon, begin, step))
+    held = held_states(model.P, model.terminal, trap, depth, horizon, begin, step, model.R)
+    return len(held)
 
 
 def evaluate(agent, env, episodes: int, seed: int, cfg=None) -> dict[str, Any]:

@@ -212,27 +212,34 @@ def find_traps(
 
 def held_states(
     P: np.ndarray,
+    terminal: np.ndarray,
     trap: frozenset[int],
     depth: np.ndarray,
     horizon: int,
     begin,
     step,
+    R: np.ndarray | None = None,
     cap: int = 8,
+    min_visits: int = 3,
 ) -> frozenset[int]:
-    """The states of a trap that a policy with memory, arriving there with its own
-    history, can stay inside for the rest of the episode.
+    """The trap states from which a policy with memory, arriving there with its own
+    history, can end the episode in a closed cycle.
 
     :func:`policy_paths` reads the action of a state once, at the end of the first path
-    that reaches it; a recurrent agent may take a different action on its next visit,
-    so a trap of that one-action-per-state policy may be a detour the agent leaves. From
-    each trap state, at its first arrival, the policy goes on with its history through
-    the exact model, branching over every successor that stays inside the trap (the most
-    probable ``cap`` continuations per state); the state is held when some continuation
-    is still inside at the time limit.
+    that reaches it; a recurrent agent may act otherwise on its next visit, so a trap of
+    that one-action-per-state policy may be a detour it leaves, or it may leave the trap
+    only to loop somewhere else. From each trap state, at its first arrival, the policy
+    goes on with its history through the exact model to the time limit, branching over
+    the successors of its actions (the most probable ``cap`` continuations per state); a
+    continuation that reaches a terminal state ends there. The state is held when some
+    continuation, at the time limit, ends in a closed cycle (:func:`detect_cycle` on its
+    states from the trap state on: the last state visited ``min_visits`` times since the
+    last reward).
 
     Args:
         P: ``(S, A, S)`` transition probabilities.
-        trap: the states of one or more traps.
+        terminal: ``(S,)`` bool, states where episodes end.
+        trap: the states to check (the transient states of ``find_traps``).
         depth: ``(S,)`` the step of each state's first arrival (``policy_paths``).
         horizon: the episode's time limit (actions per episode).
         begin: ``begin(states (N,)) -> (carry, actions (N,))``, the policy's memory and
@@ -240,26 +247,36 @@ def held_states(
         step: ``step(carry, rows (N,), actions (N,), states (N,)) -> (carry, actions)``:
             the memory of ``rows``, after ``actions`` led to ``states``, and the actions
             there.
+        R: ``(S, A, S)`` rewards (None: none but at terminal states).
 
     Returns:
         The held states (a subset of ``trap``).
     """
-    origin = np.array(sorted(trap), dtype=np.int64)  # (N,) the branch's trap state
+    origin = np.array(sorted(trap), dtype=np.int64)  # (N,) each branch's trap state
     if not len(origin):
         return frozenset()
     where = origin.copy()  # (N,) current state of each branch
     left = horizon - depth[origin]  # (N,) actions the episode has left
     prob = np.ones(len(origin))
+    keys = [[int(s)] for s in origin]  # states of each branch since its trap state
+    rewards: list[list[float]] = [[] for _ in origin]
     carry, acts = begin(origin)
-    inside = np.zeros(P.shape[0], dtype=bool)
-    inside[origin] = True
-    held: set[int] = set(origin[left <= 0].tolist())
+    held: set[int] = set()
+
+    def settle(done):  # branches at the time limit
+        for i in np.flatnonzero(done):
+            if detect_cycle(keys[i], rewards[i], True, min_visits) is not None:
+                held.add(int(origin[i]))
+
+    settle(left <= 0)
     live = left > 0
     while live.any():
         rows, nxt, p = [], [], []
         for i in np.flatnonzero(live):
-            for t in np.flatnonzero((P[where[i], acts[i]] > 0) & inside):
-                rows.append(i), nxt.append(int(t)), p.append(prob[i] * P[where[i], acts[i], t])
+            for t in np.flatnonzero(P[where[i], acts[i]] > 0):
+                if not terminal[t]:
+                    rows.append(i), nxt.append(int(t))
+                    p.append(prob[i] * P[where[i], acts[i], t])
         if not rows:
             break
         rows, nxt, p = np.array(rows), np.array(nxt), np.array(p)
@@ -268,11 +285,14 @@ def held_states(
             mine = np.flatnonzero(origin[rows] == o)
             keep[mine[np.argsort(-p[mine], kind="stable")[:cap]]] = True
         rows, nxt, p = rows[keep], nxt[keep], p[keep]
+        gain = np.zeros(len(rows)) if R is None else R[where[rows], acts[rows], nxt]
+        keys = [[*keys[r], int(t)] for r, t in zip(rows, nxt, strict=True)]
+        rewards = [[*rewards[r], float(g)] for r, g in zip(rows, gain, strict=True)]
         carry, acts = step(carry, rows, acts[rows], nxt)
         origin, where, prob, left = origin[rows], nxt, p, left[rows] - 1
-        held.update(origin[left <= 0].tolist())
+        settle(left <= 0)
         live = (left > 0) & ~np.isin(origin, list(held))
-    return frozenset(int(s) for s in held)
+    return frozenset(held)
 
 
 def detect_cycle(

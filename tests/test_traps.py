@@ -311,8 +311,9 @@ def test_held_states_of_a_memoryless_loop_are_the_whole_trap():
 
     begin, step = visit_counting({})  # never leaves
     depth = np.array([0, 1, -1])
-    held = held_states(TWO_CYCLE, frozenset({0, 1}), depth, 100, begin, step)
-    assert held == frozenset({0, 1})
+    trap = frozenset({0, 1})
+    held = held_states(TWO_CYCLE, TWO_CYCLE_TERMINAL, trap, depth, 100, begin, step)
+    assert held == trap
 
 
 def test_a_one_lap_detour_is_not_held():
@@ -321,23 +322,46 @@ def test_a_one_lap_detour_is_not_held():
     from dreamer_lvs.traps import held_states
 
     begin, step = visit_counting({0: 2})
-    depth = np.array([0, 1, -1])
-    assert held_states(TWO_CYCLE, frozenset({0, 1}), depth, 100, begin, step) == frozenset()
+    depth, trap = np.array([0, 1, -1]), frozenset({0, 1})
+    assert held_states(TWO_CYCLE, TWO_CYCLE_TERMINAL, trap, depth, 100, begin, step) == set()
 
 
-def test_the_time_limit_ends_a_long_detour_inside_the_trap():
-    """Leaving on the third visit of 0 takes 5 actions from 0 (0 1 0 1 0, then out) and 6
-    from 1 (first reached at step 1; its memory starts there): held while the episode
-    has no more actions left than that."""
+def test_held_needs_a_closed_cycle_at_the_time_limit():
+    """Leaving on the third visit of 0: from 0 the continuation is 0 1 0 1 0, then the goal
+    (5 actions); from 1 (first reached at step 1, its memory starts there) 1 0 1 0 1 0, then
+    the goal (6). A continuation cut by the time limit is held when it ends in a closed
+    cycle (its last state visited 3 times), as ``detect_cycle`` has it for an episode."""
     from dreamer_lvs.traps import held_states
 
     begin, step = visit_counting({0: 3})
-    depth = np.array([0, 1, -1])
-    trap = frozenset({0, 1})
-    assert held_states(TWO_CYCLE, trap, depth, 4, begin, step) == trap
-    assert held_states(TWO_CYCLE, trap, depth, 5, begin, step) == frozenset({1})
-    assert held_states(TWO_CYCLE, trap, depth, 6, begin, step) == frozenset({1})
-    assert held_states(TWO_CYCLE, trap, depth, 7, begin, step) == frozenset()
+    depth, trap = np.array([0, 1, -1]), frozenset({0, 1})
+
+    def held(horizon):
+        return held_states(TWO_CYCLE, TWO_CYCLE_TERMINAL, trap, depth, horizon, begin, step)
+
+    assert held(4) == {0}  # 0 1 0 1 0 | and 1 0 1 0: 0 seen twice
+    assert held(5) == {1}  # 0 reaches the goal | 1 0 1 0 1
+    assert held(6) == {1}  # 1 0 1 0 1 0
+    assert held(7) == set()
+
+
+# TWO_CYCLE with a wall bump outside the loop: from 0, action 1 reaches 2, where action 0
+# stays and action 1 reaches the goal 3.
+LEAVE_TO_LOOP = mdp(
+    4, {(0, 0): {1: 1}, (1, 0): {0: 1}, (0, 1): {2: 1}, (1, 1): {1: 1}, (2, 0): {2: 1},
+        (2, 1): {3: 1}},
+)  # fmt: skip
+
+
+def test_a_trap_left_for_a_loop_elsewhere_is_held():
+    """The agent leaves the 0-1 loop on its second visit of 0, then bumps into the wall at
+    2 for the rest of the episode: it does not stay inside the trap, but it is stuck."""
+    from dreamer_lvs.traps import held_states
+
+    begin, step = visit_counting({0: 2})  # and action 0 at 2, always
+    depth, trap = np.array([0, 1, -1, -1]), frozenset({0, 1})
+    terminal = np.array([False, False, False, True])
+    assert held_states(LEAVE_TO_LOOP, terminal, trap, depth, 100, begin, step) == trap
 
 
 # From 0, action 0 slips to 1 (p 0.9) or 2 (p 0.1); 1 and 2 go back to 0 under action 0;
@@ -345,16 +369,30 @@ def test_the_time_limit_ends_a_long_detour_inside_the_trap():
 SLIPPERY = np.zeros((4, 2, 4))
 SLIPPERY[0, 0, 1], SLIPPERY[0, 0, 2], SLIPPERY[1, 0, 0], SLIPPERY[2, 0, 0] = 0.9, 0.1, 1, 1
 SLIPPERY[1, 1, 3], SLIPPERY[0, 1, 0], SLIPPERY[2, 1, 2] = 1, 1, 1
+SLIPPERY_TERMINAL = np.array([False, False, False, True])
 
 
-def test_held_states_branch_over_the_successors_inside_the_trap():
-    """The policy leaves from 1 on its second visit; the rare slip to 2 keeps it inside
-    (0 -> 2 -> 0 -> 2 ...), so every state is held, unless only the most probable
+def test_held_states_branch_over_the_successors():
+    """The policy leaves from 1 on its second visit; the rare slip to 2 keeps it in the
+    loop (0 -> 2 -> 0 -> 2 ...), so every state is held, unless only the most probable
     continuation is followed (``cap=1``), which always goes through 1."""
     from dreamer_lvs.traps import held_states
 
     begin, step = visit_counting({1: 2})
     depth, trap = np.array([0, 1, 1, -1]), frozenset({0, 1, 2})
-    assert held_states(SLIPPERY, trap, depth, 50, begin, step) == trap
-    assert held_states(SLIPPERY, trap, depth, 50, begin, step, cap=1) == frozenset()
-    assert held_states(SLIPPERY, frozenset(), depth, 50, begin, step) == frozenset()
+    term = SLIPPERY_TERMINAL
+    assert held_states(SLIPPERY, term, trap, depth, 50, begin, step) == trap
+    assert held_states(SLIPPERY, term, trap, depth, 50, begin, step, cap=1) == set()
+    assert held_states(SLIPPERY, term, frozenset(), depth, 50, begin, step) == set()
+
+
+def test_held_states_count_rewards_like_the_cycle_detector():
+    """A loop that earns a reward on every lap is not a closed cycle."""
+    from dreamer_lvs.traps import held_states
+
+    begin, step = visit_counting({})
+    depth, trap = np.array([0, 1, -1]), frozenset({0, 1})
+    R = np.zeros_like(TWO_CYCLE)
+    R[1, 0, 0] = 1.0
+    held = held_states(TWO_CYCLE, TWO_CYCLE_TERMINAL, trap, depth, 100, begin, step, R)
+    assert held == set()
