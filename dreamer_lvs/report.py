@@ -65,7 +65,8 @@ class RunRecord:
     ``state``: ``done`` (results complete), ``failed`` (recorded failed after its retry)
     or ``missing`` (queued, running, interrupted, or no folder yet). ``x`` is the
     environment step (Dreamer) or training episode (tabular) of each greedy evaluation,
-    ``curve`` its mean greedy return, ``traps`` its transient-trap flag (None: unknown).
+    ``curve`` its mean greedy return, ``traps`` its transient-trap flag (None: unknown),
+    ``held`` its ``trap_states_held`` (None: not measured, runs before that field).
     """
 
     name: str
@@ -80,6 +81,7 @@ class RunRecord:
     x: list[int] = field(default_factory=list)
     curve: list[float] = field(default_factory=list)
     traps: list[bool | None] = field(default_factory=list)
+    held: list[int | None] = field(default_factory=list)
     eval_returns: list[float] = field(default_factory=list)
     train_mean: float = math.nan
 
@@ -136,6 +138,7 @@ def load_run(run_dir: str | Path, name: str) -> RunRecord:
         rec.train_mean = float(np.mean(train[-rec.window :])) if train else math.nan
     rec.curve = [float(e["mean_return"]) for e in evals]
     rec.traps = [None if e.get("trap") is None else bool(e["trap"]) for e in evals]
+    rec.held = [e.get("trap_states_held") for e in evals]
     return rec
 
 
@@ -219,6 +222,8 @@ def table_row(runs: Sequence[RunRecord]) -> dict[str, Any]:
     missing = [r for r in runs if id(r) not in counted]
     if done:
         row = tabular.aggregate(first.env, [seed_result(r) for r in done])
+        for p, r in zip(row["per_seed"], done, strict=True):
+            p["final_trap_states_held"] = r.held[-1] if r.held else None
     else:
         row = {
             "env": first.env,
@@ -436,14 +441,15 @@ def render_markdown(report: dict[str, Any]) -> str:
         "",
         "## Per seed",
         "",
-        "Final performance per seed; `*`: the final greedy policy holds a transient trap.",
+        "Final performance per seed; `*`: the final greedy policy holds a transient trap"
+        " (one action per state); `(h N)`: N of its states held by the history-aware check"
+        " (`trap_states_held`), where the run measured it.",
         "",
         "```",
     ]
     for row in report["table"]:
         seeds = " ".join(
-            f"{p['seed']}:{_num(p['final'], 2)}{'*' if p['final_trap'] else ''}"
-            for p in row["per_seed"]
+            f"{p['seed']}:{_num(p['final'], 2)}{_trap_mark(p)}" for p in row["per_seed"]
         )
         lines.append(f"{row['env']:<10} {_label(row):<12} gamma {row['gamma']:<6g}: {seeds}")
     lines += ["```", "", "## Figures", ""]
@@ -557,6 +563,14 @@ def plot_curves(report: dict[str, Any], path: Path) -> None:
     fig.tight_layout()
     _save(fig, path)
     plt.close(fig)
+
+
+def _trap_mark(seed: dict[str, Any]) -> str:
+    """``*`` for a final transient trap, with ``(h N)`` where its held count is known."""
+    if not seed["final_trap"]:
+        return ""
+    held = seed.get("final_trap_states_held")
+    return "*" if held is None else f"*(h{held})"
 
 
 def plot_traps(report: dict[str, Any], path: Path) -> None:

@@ -73,6 +73,7 @@ def fake_run(
     env: str = "cliff",
     state: str = "done",
     traps: list[bool | None] | None = None,
+    held: list[int] | None = None,
     every: int = 100,
     window: int = 100,
 ) -> Path:
@@ -87,6 +88,8 @@ def fake_run(
     with open(run_dir / "evals.jsonl", "w") as f:
         for k, (rets, trap) in enumerate(zip(returns, traps, strict=True)):
             record = {"env_step": (k + 1) * every, "mean_return": float(np.mean(rets))}
+            if held is not None:
+                record["trap_states_held"] = held[k]
             f.write(json.dumps({**record, "returns": rets, "trap": trap}) + "\n")
     with open(run_dir / "episodes.jsonl", "w") as f:
         for k in range(5):
@@ -141,6 +144,21 @@ def test_report_maths_on_synthetic_runs(tmp_path):
     (traps,) = [t for t in data["traps"] if t["method"] == "lvs"]
     assert traps["trapped"][:2] == [1, 0] and traps["seeds"][0] == 3
     assert data["gamma_sweep"] == []
+
+
+def test_report_marks_final_traps_with_their_held_count(tmp_path):
+    out = tmp_path / "cmp"
+    rets = [[1.0] * 10] * 10
+    fake_run(out, "lvs", 0, rets, traps=[False] * 9 + [True])  # before trap_states_held
+    fake_run(out, "lvs", 1, rets, traps=[False] * 9 + [True], held=[0] * 10)  # a detour
+    fake_run(out, "lvs", 2, rets, traps=[True] * 10, held=[2] * 10)
+    fake_run(out, "lvs", 3, rets, held=[0] * 10)
+    data = report.build_report(out)
+    (row,) = data["table"]
+    assert [p["final_trap_states_held"] for p in row["per_seed"]] == [None, 0, 2, 0]
+    assert row["final_trap_seeds"] == 3
+    text = report.render_markdown(data)
+    assert "0:1.00* 1:1.00*(h0) 2:1.00*(h2) 3:1.00\n" in text
 
 
 def test_report_files_and_schema(run_cli, tmp_path):
