@@ -442,7 +442,7 @@ def render_markdown(report: dict[str, Any]) -> str:
         "## Per seed",
         "",
         "Final performance per seed; `*`: the final greedy policy holds a transient trap"
-        " (one action per state); `(h N)`: N of its states held by the history-aware check"
+        " (one action per state); `*(hN)`: N of its states held by the history-aware check"
         " (`trap_states_held`), where the run measured it.",
         "",
         "```",

@@ -248,6 +248,8 @@ def held_states(
             the memory of ``rows``, after ``actions`` led to ``states``, and the actions
             there.
         R: ``(S, A, S)`` rewards (None: none but at terminal states).
+        cap: continuations kept per trap state at each step, the most probable first.
+        min_visits: visits of the last state that make a closed cycle (``detect_cycle``).
 
     Returns:
         The held states (a subset of ``trap``).

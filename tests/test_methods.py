@@ -150,10 +150,9 @@ def test_greedy_grid_policy_covers_every_state(tmp_path):
     assert set(policy.tolist()) <= {0, 1, 2, 3}
 
 
-@pytest.mark.parametrize("method", ["dreamer", "lvs"])
-def test_greedy_actions_along_paths_match_the_acting_loop(method):
-    """The trap analysis reads each state's action after a path from the start, with the
-    model state the acting loop would have there."""
+def tiny_vector_agent(method: str):
+    """A seeded untrained ``tiny`` agent on Cliff vector observations, in eval mode, with
+    the exact model and every state's observation ``{"vector": (S, D)}``."""
     from dreamer_lvs.trainer import build_agent
 
     cfg = load_config(
@@ -166,6 +165,14 @@ def test_greedy_actions_along_paths_match_the_acting_loop(method):
     agent.eval()
     base, model = env.unwrapped, env.unwrapped.model()
     obs = {"vector": np.stack([base.observe(s) for s in model.states]).astype(np.float32)}
+    return agent, model, obs
+
+
+@pytest.mark.parametrize("method", ["dreamer", "lvs"])
+def test_greedy_actions_along_paths_match_the_acting_loop(method):
+    """The trap analysis reads each state's action after a path from the start, with the
+    model state the acting loop would have there."""
+    agent, model, obs = tiny_vector_agent(method)
     rng = np.random.default_rng(0)
     paths = rng.integers(0, model.num_states, (5, 4))  # (N, T+1): any state sequences
     actions = rng.integers(0, 4, (5, 3))
@@ -185,18 +192,7 @@ def test_greedy_actions_along_paths_match_the_acting_loop(method):
 
 def test_greedy_step_goes_on_from_the_path_ends_as_the_acting_loop():
     """The held-trap check continues the paths' model states one step at a time."""
-    from dreamer_lvs.trainer import build_agent
-
-    cfg = load_config(
-        [Path(__file__).parents[1] / "configs" / "size" / "tiny.yaml"],
-        ["env.obs=vector", "train.method=lvs"],
-    )
-    torch.manual_seed(0)
-    env = make_env(cfg)
-    agent = build_agent(cfg, env, torch.device("cpu"))
-    agent.eval()
-    base, model = env.unwrapped, env.unwrapped.model()
-    obs = {"vector": np.stack([base.observe(s) for s in model.states]).astype(np.float32)}
+    agent, model, obs = tiny_vector_agent("lvs")
     rng = np.random.default_rng(1)
     paths, actions = rng.integers(0, model.num_states, (4, 3)), rng.integers(0, 4, (4, 2))
     ends = np.array([0, 1, 2, 2])
