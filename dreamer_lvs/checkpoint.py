@@ -15,6 +15,7 @@ from typing import Any
 
 import torch
 
+from dreamer_lvs.config import unread_keys
 from dreamer_lvs.io import atomic_write_bytes
 
 FORMAT = "dreamer-lvs/checkpoint"
@@ -79,8 +80,11 @@ def incompatibilities(
 
     A key the checkpoint's config does not have (one added to the project after it was
     written) is compatible when its current value is its default in ``defaults`` (the
-    dataclass defaults, which keep the behaviour the checkpoint was trained with).
+    dataclass defaults, which keep the behaviour the checkpoint was trained with). Keys
+    the current run's method never reads (:func:`~dreamer_lvs.config.unread_keys`) are
+    not compared; a change of method itself shows as ``train.method``.
     """
+    free = unread_keys(current.get("train", {}).get("method", "dreamer"))
     diffs = []
     for section in COMPATIBLE_SECTIONS:
         if section == "lvs" and section not in saved:
@@ -90,7 +94,7 @@ def incompatibilities(
         for key in sorted(set(a) | set(b)):
             if key not in a and key in base and b.get(key) == base[key]:
                 continue  # added later, at the default the checkpoint ran with
-            if a.get(key) != b.get(key):
+            if a.get(key) != b.get(key) and f"{section}.{key}" not in free:
                 diffs.append(f"{section}.{key}")
     for key in COMPATIBLE_TRAIN_KEYS:
         if saved.get("train", {}).get(key) != current.get("train", {}).get(key):

@@ -33,7 +33,14 @@ from typing import Any
 
 import worlds
 from dreamer_lvs import tabular
-from dreamer_lvs.config import METHODS, Config, config_to_dict, load_config, save_config
+from dreamer_lvs.config import (
+    METHODS,
+    Config,
+    config_to_dict,
+    load_config,
+    save_config,
+    unread_keys,
+)
 from dreamer_lvs.io import atomic_write_json
 
 FAMILIES = ("dreamer", "tabular")
@@ -200,13 +207,18 @@ FREE_KEYS = ("logdir", "train.steps", "train.threads", "train.device", "train.co
 def config_mismatch(job: Job) -> list[str]:
     """Dotted keys in which the ``config.yaml`` already in the job's folder differs from the
     job's config (keys missing from an older file count at their defaults), except
-    :data:`FREE_KEYS`; ``[]`` when the folder has no config yet."""
+    :data:`FREE_KEYS` and the keys the job's method never reads (:func:`unread_keys`: a
+    Dreamer run made before a world preset set ``lvs.tie`` is the same run);
+    ``[]`` when the folder has no config yet."""
     path = job.run_dir / "config.yaml"
     if not path.is_file():
         return []
     saved, current = _leaves(config_to_dict(load_config([path]))), _leaves(config_to_dict(job.cfg))
+    free = set(FREE_KEYS)
+    if job.family == "dreamer":
+        free |= unread_keys(job.cfg.train.method)
     keys = sorted(set(saved) | set(current))
-    return [k for k in keys if k not in FREE_KEYS and saved.get(k) != current.get(k)]
+    return [k for k in keys if k not in free and saved.get(k) != current.get(k)]
 
 
 def _leaves(tree: dict[str, Any], prefix: str = "") -> dict[str, Any]:

@@ -281,6 +281,21 @@ class LVSConfig:
             _require(getattr(self, key) >= 0, f"lvs.{key}", "must be >= 0", getattr(self, key))
 
 
+LVS_KEYS_READ_BY_ALL = ("revisit", "threshold")
+"""``lvs`` keys every method reads: the evaluation's latent detector (precision, recall)."""
+
+
+def unread_keys(method: str) -> frozenset[str]:
+    """Dotted config keys a run of ``method`` never reads: the ``lvs`` keys other than
+    :data:`LVS_KEYS_READ_BY_ALL` for ``dreamer`` and ``ta``; none for ``lvs``. Changing
+    one of them changes nothing about such a run, so resuming it or skipping it as
+    finished stays valid."""
+    if method == "lvs":
+        return frozenset()
+    keys = (f.name for f in dataclasses.fields(LVSConfig))
+    return frozenset(f"lvs.{k}" for k in keys if k not in LVS_KEYS_READ_BY_ALL)
+
+
 @dataclass(frozen=True)
 class TrainConfig:
     """The training loop."""

@@ -337,6 +337,34 @@ def test_a_variant_into_the_same_folder_is_refused(run_cli, local_run):
     assert compare.config_mismatch(job) == []  # more steps: a resume, not a variant
 
 
+def test_keys_a_method_never_reads_do_not_make_a_variant(tmp_path):
+    """A Dreamer or TA run whose folder records another ``lvs.tie`` (a key only LVS reads) is
+    the same run; the keys its evaluation reads (``lvs.threshold``) and any key of an LVS run
+    still refuse the folder."""
+    from dreamer_lvs.config import save_config
+
+    def jobs(*sets):
+        plan = compare.Plan(
+            envs=["cliff"], methods=["dreamer", "ta", "lvs"], seeds=1, size="tiny",
+            obs="vector", steps=100, overrides=list(sets),
+        )  # fmt: skip
+        return {job.method: job for job in compare.build_jobs(plan, tmp_path)}
+
+    for job in jobs("lvs.tie=0").values():
+        job.run_dir.mkdir(parents=True)
+        save_config(job.cfg, job.run_dir / "config.yaml")
+    tie = jobs("lvs.tie=0.05")
+    assert compare.config_mismatch(tie["dreamer"]) == []
+    assert compare.config_mismatch(tie["ta"]) == []
+    assert compare.config_mismatch(tie["lvs"]) == ["lvs.tie"]
+    threshold = jobs("lvs.tie=0", "lvs.threshold=0.2")
+    assert {m: compare.config_mismatch(j) for m, j in threshold.items()} == {
+        "dreamer": ["lvs.threshold"],
+        "ta": ["lvs.threshold"],
+        "lvs": ["lvs.threshold"],
+    }
+
+
 def test_progress_lines(local_run):
     out, code, stdout, err = local_run
     lines = [line.strip() for line in err.splitlines()]

@@ -52,13 +52,14 @@ def test_defaults_yaml_equals_dataclass_defaults():
     assert leaf_keys(raw) == leaf_keys(config_to_dict(Config())), "defaults.yaml misses keys"
 
 
-@pytest.mark.parametrize("world, episodes", [("cliff", 3000), ("gathering", 10000)])
-def test_world_presets(world, episodes):
+@pytest.mark.parametrize("world, episodes, tie", [("cliff", 3000, 0.0), ("gathering", 10000, 0.05)])
+def test_world_presets(world, episodes, tie):
     presets = default_presets(world)
     assert presets == [CONFIG_DIR / "defaults.yaml", CONFIG_DIR / "world" / f"{world}.yaml"]
     cfg = load_config(presets)
     assert cfg.env.name == world
     assert cfg.tabular.episodes == episodes
+    assert cfg.lvs.tie == tie  # README, "Near ties": the Gathering default
 
 
 def test_preset_path_missing():

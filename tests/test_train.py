@@ -294,6 +294,24 @@ def test_resume_accepts_keys_added_after_the_checkpoint_at_their_defaults():
     assert incompatibilities(saved, current) == ["lvs.explore_final", "lvs.explore_steps"]
 
 
+def test_resume_ignores_lvs_keys_the_method_never_reads():
+    from dreamer_lvs.checkpoint import incompatibilities
+    from dreamer_lvs.config import config_to_dict, load_config
+
+    for method in ("dreamer", "ta"):
+        saved = config_to_dict(load_config(overrides=[f"train.method={method}"]))
+        tie = load_config(overrides=[f"train.method={method}", "lvs.tie=0.05"])
+        assert incompatibilities(saved, config_to_dict(tie)) == []
+        threshold = load_config(overrides=[f"train.method={method}", "lvs.threshold=0.2"])
+        assert incompatibilities(saved, config_to_dict(threshold)) == ["lvs.threshold"]
+    saved = config_to_dict(load_config(overrides=["train.method=lvs"]))
+    tie = load_config(overrides=["train.method=lvs", "lvs.tie=0.05"])
+    assert incompatibilities(saved, config_to_dict(tie)) == ["lvs.tie"]
+    # Switching an LVS checkpoint to Dreamer is a method change, never a silent resume.
+    dreamer = load_config(overrides=["train.method=dreamer", "lvs.tie=0.05"])
+    assert incompatibilities(saved, config_to_dict(dreamer)) == ["train.method"]
+
+
 def test_bf16_warning_only_where_the_cpu_emulates_it(monkeypatch):
     from types import SimpleNamespace
 

@@ -12,3 +12,8 @@ train:
   eval_every: 1000
   recent: 0.5          # half of each batch from the newest 2,000 steps (README: "Gathering: ... recency")
   recent_steps: 2000
+
+lvs:
+  tie: 0.05            # actions within 0.05 of the best Q share the greedy probability: seed 2
+                       # no longer hangs on the 1.0 shortcut (README, "Near ties"); 5 seeds at
+                       # 40k: 2.862 +- 0.234, CV 0.082 (2.800 +- 0.400, CV 0.143 without)
