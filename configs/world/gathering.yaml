@@ -14,6 +14,6 @@ train:
   recent_steps: 2000
 
 lvs:
-  tie: 0.05            # actions within 0.05 of the best Q share the greedy probability: seed 2
-                       # no longer hangs on the 1.0 shortcut (README, "Near ties"); 5 seeds at
-                       # 40k: 2.862 +- 0.234, CV 0.082 (2.800 +- 0.400, CV 0.143 without)
+  tie: 0.05            # actions within 0.05 of the best Q share the greedy probability, so
+                       # a flat region is random-walked, not looped (README, "Near ties"); 5 seeds
+                       # at 40k: 2.862 +- 0.234, CV 0.082 (2.800 +- 0.400, CV 0.143 without)
