@@ -8,9 +8,9 @@ tabular:
 
 train:
   steps: 25000         # Dreamer: environment steps (at 20,000 the last 100 greedy episodes still
-                       # span 11k-20k, before LVS learns the detour: README, "Gathering: four seeds")
+                       # span 11k-20k, before LVS learns the detour: docs/results.md, "Gathering: four seeds")
   eval_every: 1000
-  recent: 0.5          # half of each batch from the newest 2,000 steps (README: "Gathering: ... recency")
+  recent: 0.5          # half of each batch from the newest 2,000 steps (docs/results.md: "Gathering: ... recency")
   recent_steps: 2000
 
 lvs:
