@@ -19,8 +19,8 @@ import torch
 from dreamer_lvs.checkpoint import FILENAME, load_checkpoint
 from dreamer_lvs.config import load_config
 from dreamer_lvs.envs import make_env
-from dreamer_lvs.evaluation import run_episodes
-from dreamer_lvs.revisit import PairCounts, key_id, same_state
+from dreamer_lvs.evaluation import latent_pairs, oracle_pairs, run_episodes
+from dreamer_lvs.revisit import PairCounts
 from dreamer_lvs.trainer import build_agent, setup_torch
 
 SETTINGS = [("code", t / 16) for t in (0, 1, 2, 3, 4, 6)] + [
@@ -28,13 +28,19 @@ SETTINGS = [("code", t / 16) for t in (0, 1, 2, 3, 4, 6)] + [
 ]
 
 
-def score(run_dir: Path, sampled: int, greedy: int, seed: int = 123) -> list[dict]:
+def load_agent(run_dir: Path):
+    """``(cfg, env, agent)`` of a run folder: its config and its checkpoint's weights."""
     cfg = load_config([run_dir / "config.yaml"], [])
     data = load_checkpoint(run_dir / FILENAME)
     env = make_env(cfg)
     agent = build_agent(cfg, env, setup_torch(cfg))
     agent.load_state_dict(data["agent"])
     agent.eval()
+    return cfg, env, agent
+
+
+def score(run_dir: Path, sampled: int, greedy: int, seed: int = 123) -> list[dict]:
+    cfg, env, agent = load_agent(run_dir)
     torch.manual_seed(seed)
     act = agent.act
     agent.act = lambda obs, first, carry, greedy=False: act(obs, first, carry, greedy=False)
@@ -45,10 +51,8 @@ def score(run_dir: Path, sampled: int, greedy: int, seed: int = 123) -> list[dic
     for mode, threshold in SETTINGS:
         counts = PairCounts()
         for e in episodes:
-            ids = torch.tensor([key_id(k) for k in e["keys"][:-1]])[:, None]
-            actual = same_state(None, "oracle", keys=ids)[..., 0].numpy()
-            predicted = same_state(e["logits"][:, None], mode, threshold, unimix=cfg.model.unimix)
-            counts.add(predicted[..., 0].numpy(), actual)
+            predicted = latent_pairs(e["logits"], mode, threshold, cfg.model.unimix)
+            counts.add(predicted, oracle_pairs(e["keys"][:-1]))
         rows.append(
             {
                 "mode": mode,

@@ -17,11 +17,8 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from dreamer_lvs.checkpoint import load_checkpoint
-from dreamer_lvs.config import load_config
-from dreamer_lvs.envs import make_env
-from dreamer_lvs.revisit import LATENT_MODES, key_id, same_state
-from dreamer_lvs.trainer import build_agent, setup_torch
+from benchmarks.revisit_detector import load_agent
+from dreamer_lvs.evaluation import detector_setting, latent_pairs, oracle_pairs
 from dreamer_lvs.world_model import ObsSpec
 
 BINS = ((1, 2), (3, 5), (6, 10), (11, 30), (31, 10_000))
@@ -53,40 +50,24 @@ def episodes(agent, env, n: int) -> list[dict]:
 
 def main(argv: list[str]) -> None:
     run = Path(argv[0])
-    cfg = load_config([run / "config.yaml"], [])
+    cfg, env, agent = load_agent(run)
     if cfg.train.method != "ta":
         raise SystemExit(f"{run}: a ta run is needed, this one is {cfg.train.method}")
-    env = make_env(cfg)
-    agent = build_agent(cfg, env, setup_torch(cfg))
-    agent.load_state_dict(load_checkpoint(run / "checkpoint.pt")["agent"])
-    agent.eval()
-    mode, threshold = ("code", 0.0)
-    if cfg.lvs.revisit in LATENT_MODES:
-        mode, threshold = cfg.lvs.revisit, cfg.lvs.threshold
+    mode, threshold, unimix = detector_setting(cfg)
     counts = np.zeros((3, len(BINS)))  # true pairs, real hits, zeroed hits
     for e in episodes(agent, env, int(argv[1]) if len(argv) > 1 else 10):
-        ids = torch.tensor([key_id(k) for k in e["keys"]])[:, None]  # (T, 1)
-        actual = same_state(None, "oracle", keys=ids)[..., 0].numpy()  # (T, T)
-        hits = [
-            same_state(e[k][:, None], mode, threshold, unimix=cfg.model.unimix)[..., 0].numpy()
-            for k in ("real", "zeroed")
-        ]
+        actual = oracle_pairs(e["keys"])  # (T, T)
+        real, zeroed = (latent_pairs(e[k], mode, threshold, unimix) for k in ("real", "zeroed"))
         i, j = np.triu_indices(len(e["keys"]), 1)
         for b, (lo, hi) in enumerate(BINS):
             pairs = actual[i, j] & (j - i >= lo) & (j - i <= hi)
-            counts[:, b] += [
-                pairs.sum(),
-                (hits[0][i, j] & pairs).sum(),
-                (hits[1][i, j] & pairs).sum(),
-            ]
-    for (lo, hi), (n, real, zeroed) in zip(BINS, counts.T, strict=True):
+            counts[:, b] += [pairs.sum(), (real[i, j] & pairs).sum(), (zeroed[i, j] & pairs).sum()]
+    labels = [f"gap {lo}-{hi}" for lo, hi in BINS] + ["all gaps"]
+    for label, (n, real, zeroed) in zip(labels, np.c_[counts, counts.sum(axis=1)].T, strict=True):
         print(
-            f"gap {lo}-{hi}: {int(n)} true revisit pairs, recall {real / max(n, 1):.3f},"
+            f"{label}: {int(n)} true revisit pairs, recall {real / max(n, 1):.3f},"
             f" time channel 0: {zeroed / max(n, 1):.3f}"
         )
-    n, real, zeroed = counts.sum(axis=1)
-    print(f"all gaps: {int(n)} pairs, recall {real / max(n, 1):.3f}", end="")
-    print(f", time channel 0: {zeroed / max(n, 1):.3f}")
 
 
 if __name__ == "__main__":

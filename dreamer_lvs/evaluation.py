@@ -190,18 +190,33 @@ def evaluate(agent, env, episodes: int, seed: int, cfg=None) -> dict[str, Any]:
 
 def revisit_counts(eps: list[dict[str, Any]], cfg=None) -> PairCounts | None:
     """The latent detector against the oracle keys over the episodes' steps."""
-    mode, threshold, unimix = "code", 0.0, 0.01
-    if cfg is not None:
-        if cfg.lvs.revisit in LATENT_MODES:
-            mode, threshold = cfg.lvs.revisit, cfg.lvs.threshold
-        unimix = cfg.model.unimix
+    mode, threshold, unimix = detector_setting(cfg)
     counts = PairCounts()
     for e in eps:
         keys = e["keys"][:-1]  # s_0 .. s_{T-1}, the states of the logits
         if None in keys:
             return None
-        ids = torch.tensor([key_id(k) for k in keys])[:, None]  # (T, 1)
-        actual = same_state(None, "oracle", keys=ids)[..., 0].numpy()
-        predicted = same_state(e["logits"][:, None], mode, threshold, unimix=unimix)[..., 0]
-        counts.add(predicted.numpy(), actual)
+        counts.add(latent_pairs(e["logits"], mode, threshold, unimix), oracle_pairs(keys))
     return counts
+
+
+def detector_setting(cfg=None) -> tuple[str, float, float]:
+    """``(mode, threshold, unimix)`` of the latent detector an evaluation scores: the run's
+    ``lvs.revisit`` and ``lvs.threshold`` when latent, else exact code match."""
+    mode, threshold, unimix = "code", 0.0, 0.01
+    if cfg is not None:
+        if cfg.lvs.revisit in LATENT_MODES:
+            mode, threshold = cfg.lvs.revisit, cfg.lvs.threshold
+        unimix = cfg.model.unimix
+    return mode, threshold, unimix
+
+
+def oracle_pairs(keys: list) -> np.ndarray:
+    """``(T, T)`` bool: ``[t, i]`` True when steps t and i have equal oracle keys."""
+    ids = torch.tensor([key_id(k) for k in keys])[:, None]  # (T, 1)
+    return same_state(None, "oracle", keys=ids)[..., 0].numpy()
+
+
+def latent_pairs(logits: torch.Tensor, mode: str, threshold: float, unimix: float) -> np.ndarray:
+    """``(T, T)`` bool: the latent detector's "same state" on one episode's ``(T, S, K)`` logits."""
+    return same_state(logits[:, None], mode, threshold, unimix=unimix)[..., 0].numpy()
