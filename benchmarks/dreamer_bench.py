@@ -45,8 +45,7 @@ def bench_size(
     size: str, device: str, overrides: list[str], updates: int, env: str = "cliff"
 ) -> dict[str, Any]:
     """Benchmark one size preset in this process; see the module docstring."""
-    from dreamer_lvs.cli import train_presets
-    from dreamer_lvs.config import load_config
+    from dreamer_lvs.config import load_config, train_presets
     from dreamer_lvs.trainer import Trainer, to_tensors
 
     base = load_config(train_presets(env, size, "dreamer"), [f"env.name={env}"])

@@ -69,7 +69,7 @@ lvs:
 
 train:
   method: dreamer         # Method: dreamer (vanilla), ta (time-awareness) or lvs (last-visit sampling).
-  size: small             # Size preset applied (configs/size/*.yaml); for the record.
+  size: world             # Size preset applied (configs/size/*.yaml), for the record; world = the world preset's.
   steps: 40000            # Environment steps to train for.
   prefill: 1000           # Uniformly random environment steps before training starts.
   batch: 16               # Sequences per batch B.
@@ -83,6 +83,8 @@ train:
   eval_every: 2000        # Environment steps between greedy evaluations.
   eval_episodes: 10       # Greedy episodes per evaluation.
   final_window: 100       # Final performance = mean return of the last N greedy evaluation episodes.
+  solve_at: null          # Stop once a greedy evaluation reaches this and a confirmation confirms it; null = all steps.
+  confirm_episodes: 100   # Greedy episodes of that confirmation.
   checkpoint_every: 500   # Updates between checkpoints (and one at exit).
   device: auto            # auto (CUDA when present), cpu, cuda or cuda:N.
   precision: auto         # auto (bf16 on CUDA, fp32 on CPU), fp32 or bf16 (autocast).

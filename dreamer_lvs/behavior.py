@@ -62,10 +62,21 @@ class ImagBehavior(nn.Module):
         return feat, action, reward, cont, weight.detach()
 
     def targets(self, feat, reward, cont):
-        """Critic values ``(H + 1, N)`` and lambda-returns ``(H, N)`` of a trajectory."""
-        value = self.critic.value(feat)  # (H+1, N)
+        """Critic values ``(H + 1, N)``, lambda-returns ``(H, N)`` and the critic's logits
+        ``(H + 1, N, K)`` of a trajectory (None for continuous actions).
+
+        Discrete actions: one critic forward gives both the logits the critic loss trains
+        and the values (taken from detached logits: nothing backpropagates into them).
+        Continuous actions: the values keep their gradient with respect to the features,
+        through which the actor learns by dynamics backpropagation."""
+        if not self.discrete:
+            value = self.critic.value(feat)  # (H+1, N)
+            ret = lambda_return(reward, cont, value[1:], self.cfg.discount, self.cfg.lam)
+            return value, ret, None
+        logits = self.critic.net(feat)  # (H+1, N, K), feat has no gradient here
+        value = self.critic.twohot.mean(logits.detach())  # (H+1, N)
         ret = lambda_return(reward, cont, value[1:], self.cfg.discount, self.cfg.lam)
-        return value, ret
+        return value, ret, logits
 
     def loss(self, wm, start: State, start_cont: torch.Tensor):
         """Actor and critic losses of one imagination batch.
@@ -74,7 +85,7 @@ class ImagBehavior(nn.Module):
             losses ``{"actor", "critic"}`` (scalars) and metrics (scalar tensors).
         """
         feat, action, reward, cont, weight = self.imagine(wm, start, start_cont)
-        value, ret = self.targets(feat, reward, cont)
+        value, ret, logits = self.targets(feat, reward, cont)
         scale = self.retnorm.update(ret)
         dist = self.actor.dist(feat[:-1].detach() if self.discrete else feat[:-1])
         entropy = dist.entropy()  # (H, N)
@@ -84,7 +95,12 @@ class ImagBehavior(nn.Module):
         else:
             objective = (ret - value[:-1].detach()) / scale
         actor = -(weight * (objective + self.cfg.entropy * entropy)).mean()
-        critic_loss = self.critic.loss(feat[:-1].detach(), ret.detach(), self.cfg.slowreg)
+        critic_loss = self.critic.loss(
+            feat[:-1].detach(),
+            ret.detach(),
+            self.cfg.slowreg,
+            logits=None if logits is None else logits[:-1],
+        )
         critic = (weight * critic_loss).mean()
         reached = weight.sum().clamp(min=1e-6)  # imagined steps before a predicted end
         metrics = {

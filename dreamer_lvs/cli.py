@@ -10,7 +10,6 @@ import json
 import multiprocessing as mp
 import os
 import sys
-import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
@@ -20,18 +19,17 @@ import worlds
 from dreamer_lvs import tabular
 from dreamer_lvs.checkpoint import CheckpointError
 from dreamer_lvs.config import (
-    CONFIG_DIR,
     METHODS,
     Config,
     ConfigError,
     default_presets,
     describe,
     load_config,
-    preset_path,
     save_config,
+    train_presets,
 )
 from dreamer_lvs.envs import make_env
-from dreamer_lvs.io import atomic_write_bytes, atomic_write_json, atomic_write_text
+from dreamer_lvs.io import atomic_write_bytes, atomic_write_json, atomic_write_text, make_run_dir
 
 
 class UsageError(ValueError):
@@ -89,17 +87,6 @@ def resolve_config(world: str, config_files: list[str], overrides: list[str]) ->
             raise UsageError(f"use --env to choose the world, not --set {override}")
     presets = [*default_presets(name), *config_files]
     return load_config(presets, [*overrides, f"env.name={name}"])
-
-
-def make_run_dir(logdir: str, world: str, method: str, seed: int) -> Path:
-    """``{logdir}/{world}__{method}__{seed}__{time}``, made unique, created."""
-    stamp = time.strftime("%Y%m%d-%H%M%S")
-    base = Path(logdir) / f"{world}__{method}__{seed}__{stamp}"
-    path, k = base, 1
-    while path.exists():
-        path, k = Path(f"{base}-{k}"), k + 1
-    path.mkdir(parents=True)
-    return path
 
 
 # -- envs --------------------------------------------------------------------------------
@@ -291,20 +278,6 @@ def print_table(table: list[dict], cfg: Config) -> None:
 
 
 # -- train / eval ------------------------------------------------------------------------
-def train_presets(world: str, size: str, method: str) -> list[Path]:
-    """Defaults, then world, size and method presets (those that exist).
-
-    The size preset comes after the world preset so that ``tiny`` stays tiny (its step
-    counts win over a world's)."""
-    presets = default_presets(world)  # defaults.yaml, world/{world}.yaml
-    size_preset = preset_path("size", size)
-    if size_preset is None:
-        known = sorted(p.stem for p in (CONFIG_DIR / "size").glob("*.yaml"))
-        raise UsageError(f"unknown size '{size}' (known: {', '.join(known)})")
-    method_preset = preset_path("method", method)
-    return [*presets, size_preset, *([method_preset] if method_preset else [])]
-
-
 def _train_overrides(args: argparse.Namespace) -> list[str]:
     out = []
     for flag, key in (("seed", "seed"), ("steps", "train.steps"), ("device", "train.device")):
@@ -341,16 +314,26 @@ def cmd_train(args: argparse.Namespace) -> int:
         cfg = load_config([run_dir / "config.yaml"], overrides)
     else:
         world = worlds.spec(args.env or "cliff").short
-        method = args.method or "dreamer"
+        method = args.method or "lvs"
         if method not in METHODS:
             raise UsageError(f"unknown method '{method}' (known: {', '.join(METHODS)})")
-        presets = [*train_presets(world, args.size or "small", method), *args.config]
+        presets = [*train_presets(world, args.size, method), *args.config]
         for override in args.set:
             if override.partition("=")[0].strip() in ("env.name", "train.method"):
                 raise UsageError(f"use --env / --method instead of --set {override}")
         obs_default = [] if args.obs else ["env.obs=pixels"]  # pixels first; --set wins
+        solve = []
+        if args.until_solved:
+            from dreamer_lvs.to_result import THRESHOLDS
+
+            if world not in THRESHOLDS:
+                raise UsageError(
+                    f"--until-solved: no threshold for '{world}'; use --set train.solve_at=X"
+                )
+            solve = [f"train.solve_at={THRESHOLDS[world]}"]
         overrides = [
             *obs_default,
+            *solve,
             *args.set,
             *_train_overrides(args),
             f"env.name={world}",
@@ -373,6 +356,16 @@ def cmd_train(args: argparse.Namespace) -> int:
         f"{results['env_steps']} env steps, {results['updates']} updates, "
         f"{results['wall_s']:.0f} s, {results['nonfinite_updates']} non-finite updates skipped"
     )
+    if results.get("solved") is not None:
+        done = results["confirmations"][-1] if results["solved"] else None
+        print(
+            f"solved: greedy {done['confirm_mean']:.3f} over {cfg.train.confirm_episodes} "
+            f"confirmation episodes at {done['env_step']} env steps"
+            if done
+            else f"not solved: no evaluation confirmed train.solve_at={cfg.train.solve_at:g}"
+        )
+    if cfg.record.every and any((run_dir / "recordings").glob("*.rrd")):
+        print(f"watch it: dreamer-lvs replay {run_dir}")
     print(run_dir)
     return 0
 
@@ -452,7 +445,57 @@ def cmd_replay(args: argparse.Namespace) -> int:
     return recording.replay(args.paths, args.episode, args.web, args.port, args.grpc_port)
 
 
+def cmd_to_result(args: argparse.Namespace) -> int:
+    from dreamer_lvs import to_result
+
+    if args.env is None:
+        raise UsageError("--to-result needs --env WORLD")
+    world = worlds.spec(args.env).short
+    method = args.method
+    if method not in METHODS:
+        raise UsageError(f"unknown method '{method}' (known: {', '.join(METHODS)})")
+    threshold = args.threshold
+    if threshold is None:
+        if world not in to_result.THRESHOLDS:
+            raise UsageError(f"no default threshold for '{world}': give --threshold")
+        threshold = to_result.THRESHOLDS[world]
+    if not args.limit > 0:
+        raise UsageError(f"--limit must be positive seconds, got {args.limit:g}")
+    for override in args.set:
+        key = override.partition("=")[0].strip()
+        if key in ("env.name", "train.method", "seed"):
+            raise UsageError(f"use --env / --method / --first-seed instead of --set {override}")
+    overrides = ["env.obs=pixels", *args.set]
+    load_config(train_presets(world, None, method), overrides)  # bad overrides fail here
+    jobs = [
+        to_result.Job(world, method, seed, threshold, args.limit, tuple(args.set), args.logdir)
+        for seed in range(args.first_seed, args.first_seed + args.seeds)
+    ]
+
+    def done(result):
+        if not args.json:
+            state = "solved" if result.get("solved") else "not solved"
+            print(
+                f"seed {result['seed']}: {state} in {result['wall_s']:.0f} s "
+                f"({result.get('stopped_by', result.get('error'))})",
+                file=sys.stderr,
+            )
+
+    results = to_result.run(jobs, args.jobs, args.threads, on_done=done)
+    payload = {"results": results, "summary": to_result.summary(results)}
+    if args.out:
+        atomic_write_json(args.out, payload)
+    if args.json:
+        keys = to_result.RESULT_KEYS
+        print(json.dumps({"results": [{k: r.get(k) for k in keys} for r in results]}))
+    else:
+        print(to_result.table(results))
+    return 0
+
+
 def cmd_bench(args: argparse.Namespace) -> int:
+    if args.to_result:
+        return cmd_to_result(args)
     if args.worlds:
         from benchmarks import world_bench
 
@@ -528,7 +571,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
         first_seed=args.first_seed,
         gammas=list(dict.fromkeys(args.gammas)) if args.gammas else None,
         tabular=args.tabular,
-        size=args.size or "small",
+        size=args.size,
         obs=args.obs,
         steps=args.steps,
         episodes=args.episodes,
@@ -615,7 +658,7 @@ def build_parser() -> Parser:
 
     bench = sub.add_parser(
         "bench",
-        help="speed of the Dreamer update and loop per size (or of the worlds)",
+        help="speed of the Dreamer update and loop per size, of the worlds, or time to result",
         description="Per size preset, in a fresh process: gradient updates per second, "
         "environment steps per second in the full training loop, peak memory, FLOPs per "
         "update and the achieved fraction of the measured matrix-product peak.",
@@ -626,6 +669,36 @@ def build_parser() -> Parser:
     bench.add_argument("--threads", type=non_negative_int, default=0, help="torch threads")
     bench.add_argument("--worlds", action="store_true", help="benchmark the worlds instead")
     bench.add_argument("--json", action="store_true", help="print JSON")
+    bench.add_argument(
+        "--to-result",
+        action="store_true",
+        help="time to a solved, confirmed greedy policy per seed (with --env, --method)",
+    )
+    bench.add_argument("--env", default=None, help="--to-result: the world")
+    bench.add_argument("--method", default="lvs", help="--to-result: dreamer, ta or lvs (lvs)")
+    bench.add_argument("--seeds", type=positive_int, default=3, help="--to-result: seeds (3)")
+    bench.add_argument(
+        "--first-seed", type=non_negative_int, default=0, help="--to-result: first seed (0)"
+    )
+    bench.add_argument(
+        "--jobs", type=positive_int, default=1, help="--to-result: seeds at a time (1)"
+    )
+    bench.add_argument(
+        "--limit",
+        type=float,
+        default=3600.0,
+        help="--to-result: wall seconds per seed, start-up included (3600)",
+    )
+    bench.add_argument(
+        "--threshold",
+        type=float,
+        default=None,
+        help="--to-result: greedy mean return that counts as solved (Table IV LVS - 5%%)",
+    )
+    bench.add_argument(
+        "--logdir", default=None, help="--to-result: keep the run folders here (default: none)"
+    )
+    bench.add_argument("--out", default=None, help="--to-result: also write the JSON here")
     bench.add_argument(
         "--set",
         action="append",
@@ -705,20 +778,29 @@ def build_parser() -> Parser:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     tr.add_argument("--env", default=None, help="world short name or id (default cliff)")
-    tr.add_argument("--method", default=None, help=f"one of {', '.join(METHODS)} (dreamer)")
+    tr.add_argument("--method", default=None, help=f"one of {', '.join(METHODS)} (lvs)")
     tr.add_argument(
         "--obs",
         choices=("pixels", "vector"),
         default=None,
         help="observations (default pixels; this flag wins over env.obs in config files)",
     )
-    tr.add_argument("--size", default=None, help="size preset: tiny, small, xs, medium, large")
+    tr.add_argument(
+        "--size",
+        default=None,
+        help="size preset over the world preset: tiny, small, xs, medium, large (none)",
+    )
     tr.add_argument("--seed", type=non_negative_int, default=None, help="random seed (0)")
     tr.add_argument("--steps", type=positive_int, default=None, help="environment steps")
     tr.add_argument("--logdir", default=None, help="folder for run folders (logs)")
     tr.add_argument("--device", default=None, help="auto (default), cpu, cuda, cuda:N")
     tr.add_argument("--resume", default=None, metavar="RUN_DIR", help="continue a run")
     tr.add_argument("--quiet", action="store_true", help="no progress bar")
+    tr.add_argument(
+        "--until-solved",
+        action="store_true",
+        help="stop at the first confirmed solve (train.solve_at = Table IV's LVS value less 5%%)",
+    )
     tr.add_argument(
         "--config",
         action="append",
@@ -777,7 +859,9 @@ def build_parser() -> Parser:
         help="discounts in (0, 1]; several give the sweep (default: the config's, 1.0)",
     )
     cmp.add_argument("--tabular", action="store_true", help="compare the tabular methods")
-    cmp.add_argument("--size", default=None, help="size preset (small)")
+    cmp.add_argument(
+        "--size", default=None, help="size preset over the world presets (none: the world's)"
+    )
     cmp.add_argument("--obs", choices=("pixels", "vector"), default=None, help="(pixels)")
     cmp.add_argument("--steps", type=positive_int, default=None, help="env steps per run")
     cmp.add_argument(

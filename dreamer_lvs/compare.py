@@ -39,6 +39,7 @@ from dreamer_lvs.config import (
     config_to_dict,
     load_config,
     save_config,
+    train_presets,
     unread_keys,
 )
 from dreamer_lvs.io import atomic_write_json
@@ -96,7 +97,7 @@ class Plan:
     first_seed: int = 0
     gammas: Sequence[float] | None = None  # None: the config's discount (tabular: 1.0)
     tabular: bool = False
-    size: str = "small"
+    size: str | None = None
     obs: str | None = None  # None: pixels (as train), unless a --set says otherwise
     steps: int | None = None
     episodes: int | None = None
@@ -123,7 +124,7 @@ def build_jobs(plan: Plan, out: str | Path) -> list[Job]:
     All configs are resolved here, before any run starts, so a bad world, method, preset
     or ``--set`` fails at once (``ValueError`` / ``ConfigError``, one line).
     """
-    from dreamer_lvs.cli import resolve_config, train_presets
+    from dreamer_lvs.cli import resolve_config
 
     family = "tabular" if plan.tabular else "dreamer"
     known = tabular.METHODS if plan.tabular else METHODS

@@ -305,7 +305,11 @@ class TrainConfig:
         "Method: dreamer (vanilla), ta (time-awareness: elapsed time observed, timeouts "
         "terminal) or lvs (last-visit sampling).",
     )
-    size: str = _opt("small", "Size preset applied (configs/size/*.yaml); for the record.")
+    size: str = _opt(
+        "world",
+        "Size preset applied (configs/size/*.yaml), for the record; world = the world "
+        "preset's own dimensions.",
+    )
     steps: int = _opt(40000, "Environment steps to train for.")
     prefill: int = _opt(1000, "Uniformly random environment steps before training starts.")
     batch: int = _opt(16, "Sequences per batch B.")
@@ -327,6 +331,13 @@ class TrainConfig:
     final_window: int = _opt(
         100, "Final performance = mean return of the last N greedy evaluation episodes."
     )
+    solve_at: float | None = _opt(
+        None,
+        "Stop once solved: when a greedy evaluation's mean return reaches this, a "
+        "train.confirm_episodes greedy evaluation on episodes of its own confirms it, and "
+        "training stops at the first confirmation; null = train all train.steps.",
+    )
+    confirm_episodes: int = _opt(100, "Greedy episodes of a confirmation (train.solve_at).")
     checkpoint_every: int = _opt(500, "Updates between checkpoints (and one at exit).")
     device: str = _opt("auto", "auto (CUDA when present), cpu, cuda or cuda:N.")
     precision: str = _opt("auto", "auto (bf16 on CUDA, fp32 on CPU), fp32 or bf16 (autocast).")
@@ -345,6 +356,7 @@ class TrainConfig:
             "eval_every",
             "final_window",
             "checkpoint_every",
+            "confirm_episodes",
         ):
             _require(getattr(self, key) > 0, f"train.{key}", "must be positive", getattr(self, key))
         _require(0 <= self.recent <= 1, "train.recent", "must lie in [0, 1]", self.recent)
@@ -729,3 +741,23 @@ def default_presets(world: str) -> list[Path]:
     found = [defaults] if defaults.is_file() else []
     world_preset = preset_path("world", world)
     return found + ([world_preset] if world_preset else [])
+
+
+def train_presets(world: str, size: str | None = None, method: str | None = None) -> list[Path]:
+    """The presets of a Dreamer-family run, in merge order: defaults, the world's preset
+    (which sizes the run for that world), then a size preset if one is named (``tiny`` for
+    tests, ``xs`` for like-for-like speed, ...: it wins over the world's dimensions and
+    step counts), then a method preset if one exists.
+
+    Raises:
+        ConfigError: an unknown size, naming the known ones.
+    """
+    presets = default_presets(world)
+    if size is not None:
+        size_preset = preset_path("size", size)
+        if size_preset is None:
+            known = sorted(p.stem for p in (CONFIG_DIR / "size").glob("*.yaml"))
+            raise ConfigError(f"unknown size '{size}' (known: {', '.join(known)})")
+        presets.append(size_preset)
+    method_preset = preset_path("method", method) if method else None
+    return [*presets, *([method_preset] if method_preset else [])]

@@ -36,9 +36,16 @@ class Critic(nn.Module):
         # feat: (..., F) -> (...)
         return self.twohot.mean(self.slow(feat))
 
-    def loss(self, feat: torch.Tensor, target: torch.Tensor, slowreg: float) -> torch.Tensor:
-        """``(...)`` NLL of ``target`` plus ``slowreg`` x NLL of the slow critic's mean."""
-        logits = self.net(feat)
+    def loss(
+        self,
+        feat: torch.Tensor,
+        target: torch.Tensor,
+        slowreg: float,
+        logits: torch.Tensor | None = None,
+    ) -> torch.Tensor:
+        """``(...)`` NLL of ``target`` plus ``slowreg`` x NLL of the slow critic's mean;
+        ``logits`` ``(..., K)`` are ``self.net(feat)`` when the caller already has them."""
+        logits = self.net(feat) if logits is None else logits
         loss = self.twohot.nll(logits, target.detach())
         if slowreg:
             loss = loss + slowreg * self.twohot.nll(logits, self.slow_value(feat).detach())

@@ -1,10 +1,12 @@
-"""Atomic file writes: a reader never sees half a file, a crash never leaves one."""
+"""Files of a run: atomic writes (a reader never sees half a file, a crash never leaves
+one) and run folders."""
 
 from __future__ import annotations
 
 import json
 import os
 import tempfile
+import time
 from pathlib import Path
 from typing import Any
 
@@ -33,3 +35,14 @@ def atomic_write_text(path: str | Path, text: str) -> None:
 def atomic_write_json(path: str | Path, obj: Any) -> None:
     """Write ``obj`` as indented JSON, atomically."""
     atomic_write_text(path, json.dumps(obj, indent=2) + "\n")
+
+
+def make_run_dir(logdir: str, world: str, method: str, seed: int) -> Path:
+    """``{logdir}/{world}__{method}__{seed}__{time}``, made unique, created."""
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    base = Path(logdir) / f"{world}__{method}__{seed}__{stamp}"
+    path, k = base, 1
+    while path.exists():
+        path, k = Path(f"{base}-{k}"), k + 1
+    path.mkdir(parents=True)
+    return path

@@ -49,7 +49,7 @@ class Replay:
         self,
         capacity: int,
         length: int,
-        seed: int,
+        seed: int | np.random.Generator,
         directory: str | Path | None = None,
         chunk: int = 1024,
         recent: float = 0.0,

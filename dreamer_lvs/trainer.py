@@ -7,6 +7,7 @@ Run folder layout (``logs/{world}__{method}__{seed}__{time}/``): ``config.yaml``
 
 from __future__ import annotations
 
+import collections
 import dataclasses
 import math
 import signal
@@ -30,14 +31,21 @@ from dreamer_lvs.checkpoint import (
 )
 from dreamer_lvs.config import Config, config_to_dict
 from dreamer_lvs.envs import make_env
-from dreamer_lvs.evaluation import evaluate
+from dreamer_lvs.evaluation import evaluate, run_episodes
 from dreamer_lvs.io import atomic_write_json
 from dreamer_lvs.logger import RunLogger, read_jsonl
 from dreamer_lvs.replay import Replay
 from dreamer_lvs.revisit import key_id
+from dreamer_lvs.seeding import (
+    CONFIRMATION,
+    EVALUATION,
+    PREFILL,
+    REPLAY,
+    TRAIN_EPISODE,
+    stream_rng,
+    stream_seed,
+)
 from dreamer_lvs.world_model import ObsSpec
-
-EVAL_SEED_BASE = 1_000_000
 
 
 @dataclasses.dataclass
@@ -52,6 +60,8 @@ class Counters:
     evals: int = 0
     update_credit: float = 0.0
     wall_s: float = 0.0
+    confirmations: int = 0
+    solved: bool = False
 
 
 def seed_everything(seed: int) -> None:
@@ -102,10 +112,20 @@ class Trainer:
         run_dir: the run folder (created by the caller, holding ``config.yaml``).
         resume: continue from ``run_dir/checkpoint.pt`` and its replay.
         progress: show a progress bar on stderr.
+        deadline: a ``time.perf_counter()`` reading (``CLOCK_MONOTONIC``, the same in every
+            process) at which training stops.
     """
 
-    def __init__(self, cfg, run_dir: str | Path, resume: bool = False, progress: bool = True):
+    def __init__(
+        self,
+        cfg,
+        run_dir: str | Path,
+        resume: bool = False,
+        progress: bool = True,
+        deadline: float | None = None,
+    ):
         self.cfg, self.dir, self.progress = cfg, Path(run_dir), progress
+        self.deadline = deadline
         seed_everything(cfg.seed)
         self.device = setup_torch(cfg)
         self.env = make_env(cfg)
@@ -119,13 +139,13 @@ class Trainer:
         self.replay = Replay(
             t.capacity,
             t.length,
-            cfg.seed + 1,
+            stream_rng(cfg.seed, REPLAY),
             self.dir / "replay",
             t.chunk,
             recent=t.recent,
             recent_steps=t.recent_steps,
         )
-        self.rng = np.random.default_rng(cfg.seed + 2)
+        self.rng = stream_rng(cfg.seed, PREFILL)
         self.counters = Counters()
         self.max_return = world_max_return(cfg.env.name)
         if resume:
@@ -134,6 +154,7 @@ class Trainer:
         self.stop_requested = False
         self.zero_action = np.zeros(self.agent.actions, np.float32)
         self.last_return = math.nan
+        self.last_greedy = math.nan
         self.updates_at_start = self.counters.updates
 
     # ----------------------------------------------------------- checkpoints
@@ -208,12 +229,14 @@ class Trainer:
         self.stop_requested = True
 
     def run(self) -> dict[str, Any]:
-        """Train until ``train.steps`` environment steps; returns the results summary."""
+        """Train until ``train.steps`` environment steps, the deadline, an ``on_eval`` stop
+        or Ctrl-C; returns the results summary."""
         t, c = self.cfg.train, self.counters
         ratio = t.train_ratio / (t.batch * t.length)
         previous = signal.signal(signal.SIGINT, self._on_sigint)
         bar = _progress(t.steps, c.env_steps, self.progress)
         start = time.perf_counter()
+        self.speed = Speed(start, c.env_steps, c.updates)
         last_log = (c.env_steps, c.updates, start)
         try:
             self._reset()  # on resume the interrupted episode is dropped
@@ -228,13 +251,16 @@ class Trainer:
                         self._update()
                 # Evaluate, log, show progress.
                 if t.eval_episodes and c.env_steps % t.eval_every == 0:
-                    self._evaluate()
+                    self._evaluate(start)
                 if c.env_steps % t.log_every == 0:
                     last_log = self._log_metrics(last_log)
-                if bar is not None:
-                    bar.update(1)
-                    if c.env_steps % 25 == 0:
-                        bar.set_postfix(self._postfix(start), refresh=False)
+                if self.deadline is not None and time.perf_counter() >= self.deadline:
+                    self.stop_requested = True
+                if bar is not None and (c.env_steps % 25 == 0 or self.stop_requested):
+                    now = time.perf_counter()
+                    self.speed.add(now, c.env_steps, c.updates)
+                    bar.n = c.env_steps
+                    bar.set_postfix_str(self._postfix(now), refresh=True)
         finally:
             signal.signal(signal.SIGINT, previous)
             c.wall_s += time.perf_counter() - start
@@ -251,7 +277,9 @@ class Trainer:
 
     def _reset(self) -> None:
         """Start a training episode: record its first step and reset the acting state."""
-        obs, info = self.env.reset(seed=self.cfg.seed + self.counters.episodes)
+        obs, info = self.env.reset(
+            seed=stream_seed(self.cfg.seed, TRAIN_EPISODE, self.counters.episodes)
+        )
         self.obs = obs
         self.step = self._record(obs, self.zero_action, 0.0, True, False, False, info)
         self.carry = self.agent.initial_carry()
@@ -292,15 +320,24 @@ class Trainer:
             self._log_episode(self.episode_return, self.episode_length, terminated)
             self._reset()
 
-    def _postfix(self, start: float) -> dict[str, Any]:
-        c = self.counters
-        elapsed = max(time.perf_counter() - start, 1e-9)
-        return {
-            "ep": c.episodes,
-            "ret": f"{self.last_return:.2f}",
-            "upd": c.updates,
-            "upd/s": f"{(c.updates - self.updates_at_start) / elapsed:.2f}",
-        }
+    def _postfix(self, now: float) -> str:
+        """Live rates over the last minute, the last greedy return and an ETA from the
+        current rate of the loop (updates included, prefill excluded once it is over)."""
+        c, t = self.counters, self.cfg.train
+        steps_per_s, updates_per_s = self.speed.rates()
+        ret = "-" if math.isnan(self.last_greedy) else f"{self.last_greedy:.2f}"
+        left = t.steps - c.env_steps
+        if steps_per_s > 0 and left > 0:
+            prefill_left = max(0, t.prefill - c.env_steps)
+            trained_rate = self.speed.trained_rate(t.prefill)
+            eta = prefill_left / steps_per_s + (left - prefill_left) / (trained_rate or steps_per_s)
+            eta_text = _clock(eta)
+        else:
+            eta_text = "-"
+        return (
+            f"upd {c.updates} ({updates_per_s:.2f}/s), {steps_per_s:.1f} steps/s, "
+            f"greedy {ret}, ETA {eta_text}"
+        )
 
     def _update(self) -> None:
         c, t = self.counters, self.cfg.train
@@ -329,9 +366,9 @@ class Trainer:
             return None
         return bool(ret >= self.max_return - 1e-6)
 
-    def _evaluate(self) -> None:
+    def _evaluate(self, start: float) -> None:
         c, t = self.counters, self.cfg.train
-        seed = EVAL_SEED_BASE + c.evals * t.eval_episodes
+        seed = stream_seed(self.cfg.seed, EVALUATION, c.evals)
         result = evaluate(self.agent, self.eval_env, t.eval_episodes, seed, self.cfg)
         c.evals += 1
         episodes = result["episodes"]
@@ -365,7 +402,27 @@ class Trainer:
             )
             record["record_s"] = time.perf_counter() - began
             record["record_bytes"] = path.stat().st_size
+        self.last_greedy = record["mean_return"]
+        if t.solve_at is not None and record["mean_return"] >= t.solve_at - 1e-9:
+            self._confirm(record)
+        record["wall_s"] = c.wall_s + time.perf_counter() - start
         self.logger.write("evals", record, step=c.env_steps)
+
+    def _confirm(self, record: dict[str, Any]) -> None:
+        """Confirm an evaluation at ``train.solve_at`` with ``train.confirm_episodes``
+        greedy episodes of their own; stop training when confirmed. A failed
+        confirmation lets training go on."""
+        c, t = self.counters, self.cfg.train
+        began = time.perf_counter()
+        seed = stream_seed(self.cfg.seed, CONFIRMATION, c.confirmations)
+        episodes = run_episodes(self.agent, self.eval_env, t.confirm_episodes, seed)
+        c.confirmations += 1
+        mean = float(np.mean([e["return"] for e in episodes]))
+        record["confirm_mean"] = mean
+        record["confirm_s"] = time.perf_counter() - began
+        if mean >= t.solve_at - 1e-9:
+            c.solved = True
+            self.stop_requested = True
 
     def _log_metrics(self, last):
         c = self.counters
@@ -409,8 +466,53 @@ class Trainer:
             "updates": c.updates,
             "nonfinite_updates": c.nonfinite,
             "wall_s": c.wall_s,
-            "completed": c.env_steps >= self.cfg.train.steps,
+            "completed": c.env_steps >= self.cfg.train.steps or c.solved,
+            "solved": c.solved if self.cfg.train.solve_at is not None else None,
+            "confirmations": [
+                {k: e[k] for k in ("env_step", "update", "mean_return", "confirm_mean")}
+                for e in evals
+                if "confirm_mean" in e
+            ],
         }
+
+
+class Speed:
+    """Env steps and updates per second over a sliding window of recent readings."""
+
+    def __init__(self, now: float, steps: int, updates: int, window: float = 60.0):
+        self.window = window
+        self.readings: collections.deque[tuple[float, int, int]] = collections.deque()
+        self.readings.append((now, steps, updates))
+        self.first_trained: tuple[float, int] | None = None
+
+    def add(self, now: float, steps: int, updates: int) -> None:
+        if self.first_trained is None and updates > self.readings[0][2]:
+            self.first_trained = (now, steps)
+        self.readings.append((now, steps, updates))
+        while len(self.readings) > 2 and now - self.readings[1][0] >= self.window:
+            self.readings.popleft()
+
+    def rates(self) -> tuple[float, float]:
+        """``(env steps / s, updates / s)`` over the window."""
+        (t0, s0, u0), (t1, s1, u1) = self.readings[0], self.readings[-1]
+        dt = t1 - t0
+        return ((s1 - s0) / dt, (u1 - u0) / dt) if dt > 0 else (0.0, 0.0)
+
+    def trained_rate(self, prefill: int) -> float | None:
+        """Env steps / s of the window once training runs (None before any update)."""
+        if self.first_trained is None:
+            return None
+        t0, s0, _ = self.readings[0]
+        if s0 < prefill:  # the window still holds prefill steps: use the trained part
+            t0, s0 = self.first_trained
+        t1, s1, _ = self.readings[-1]
+        return (s1 - s0) / (t1 - t0) if t1 > t0 and s1 > s0 else None
+
+
+def _clock(seconds: float) -> str:
+    seconds = int(round(seconds))
+    h, rest = divmod(seconds, 3600)
+    return f"{h}:{rest // 60:02d}:{rest % 60:02d}" if h else f"{rest // 60}:{rest % 60:02d}"
 
 
 def _progress(total: int, initial: int, enabled: bool):
@@ -418,4 +520,12 @@ def _progress(total: int, initial: int, enabled: bool):
         return None
     from tqdm import tqdm
 
-    return tqdm(total=total, initial=initial, unit="step", dynamic_ncols=True, smoothing=0.05)
+    # The postfix carries the rates and the ETA (tqdm's own would count the fast prefill).
+    return tqdm(
+        total=total,
+        initial=initial,
+        unit="step",
+        dynamic_ncols=True,
+        mininterval=0.5,
+        bar_format="{l_bar}{bar}| {n_fmt}/{total_fmt} [{elapsed}, {postfix}]",
+    )

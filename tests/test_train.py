@@ -28,7 +28,9 @@ def _home(tmp_path, monkeypatch):
 
 
 def train(run_cli, logdir, *extra):
-    code, out, err = run_cli(["train", "--env", "cliff", "--logdir", str(logdir), *TINY, *extra])
+    method = [] if "--method" in extra else ["--method", "dreamer"]
+    argv = ["train", "--env", "cliff", "--logdir", str(logdir), *method, *TINY, *extra]
+    code, out, err = run_cli(argv)
     assert code == 0, err
     run_dir = Path(out.strip().splitlines()[-1])
     assert run_dir.parent == Path(logdir)
@@ -63,6 +65,20 @@ def test_tiny_pixel_run_writes_a_complete_run_folder(run_cli, tmp_path):
     episodes = read_jsonl(run_dir / "episodes.jsonl")
     assert episodes and {"return", "length", "success", "env_step"} <= set(episodes[0])
     assert "final greedy return" in out
+
+
+def test_default_method_is_lvs_and_until_solved_stops_at_the_confirmation(run_cli, tmp_path):
+    logdir = tmp_path / "logs"
+    argv = ["train", "--logdir", str(logdir), *TINY, "--steps", "120", "--until-solved"]
+    code, out, err = run_cli([*argv, "--set", "train.solve_at=0", "--set", "record.every=1"])
+    assert code == 0, err
+    lines = out.strip().splitlines()
+    run_dir = Path(lines[-1])
+    assert run_dir.name.startswith("cliff__lvs__0__")  # cliff, lvs: the defaults
+    results = json.loads((run_dir / "results.json").read_text())
+    assert results["solved"] is True and results["env_steps"] == 60  # the first evaluation
+    assert lines[-3].startswith("solved: greedy ")
+    assert lines[-2] == f"watch it: dreamer-lvs replay {run_dir}"
 
 
 def test_world_model_loss_falls(run_cli, tmp_path):
@@ -235,8 +251,7 @@ def test_bad_input_is_one_line_and_exit_2(run_cli, tmp_path):
 
 def test_non_finite_loss_skips_the_update_and_is_counted():
     import worlds
-    from dreamer_lvs.cli import train_presets
-    from dreamer_lvs.config import load_config
+    from dreamer_lvs.config import load_config, train_presets
     from dreamer_lvs.trainer import build_agent
 
     cfg = load_config(train_presets("cliff", "tiny", "dreamer"), ["env.name=cliff"])

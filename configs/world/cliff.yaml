@@ -1,4 +1,6 @@
-# Cliff world preset; merged after configs/defaults.yaml, before the size preset.
+# Cliff-Walking preset, sized for time to result on 2 CPU cores; merged after
+# configs/defaults.yaml. A size preset (--size) wins over the dimensions and step counts
+# here. Figures: docs/performance.md, "Time to result" (bench --to-result, LVS, pixels).
 env:
   name: cliff
   image_size: 32      # a 10 x 8 grid is legible at 32 x 32 (3 px per cell); 4x cheaper CNN
@@ -6,6 +8,22 @@ env:
 tabular:
   episodes: 3000      # training episodes per seed
 
+model:
+  deter: 64           # 64-wide nets: 0.037 s/update on 1 core, 7x fewer s/update than 256 wide
+  hidden: 64
+  units: 64
+  stoch: 8            # 8 x 8 latents; 32-wide nets with them did not solve in 10,000 steps
+  classes: 8
+  cnn_depth: 8        # 8-16-32 channels at 32 px
+  lr: 1.0e-3          # 1e-3 solved seed 11 at 4,000 steps (3,001 updates); 6e-4: 6,000; 3e-4: 7,500
+
+behavior:
+  actor_lr: 1.0e-4    # unread by lvs (acts greedy on Q); dreamer and ta
+  critic_lr: 1.0e-3   # with model.lr, the lever on updates to solve (see model.lr)
+
 train:
-  steps: 10000        # Dreamer: environment steps (about an hour at the small size on 2 cores)
-  eval_every: 1000
+  steps: 20000        # budget; LVS solves in 4,000-7,500 (bench --to-result), baselines get 20,000
+  batch: 8            # B 8 x T 16 = 128 frames per update: cheap updates, many of them
+  length: 16
+  train_ratio: 128    # 1 update per env step after prefill
+  eval_every: 500     # 20 greedy episodes cost about 1 s here (under 2% of the wall)

@@ -1,4 +1,6 @@
-# Gathering world preset; merged after configs/defaults.yaml, before the size preset.
+# Gathering preset, sized for time to result on 2 CPU cores; merged after
+# configs/defaults.yaml. A size preset (--size) wins over the dimensions and step counts
+# here. Figures: docs/performance.md, "Time to result" (bench --to-result, LVS, pixels).
 env:
   name: gathering
   image_size: 32       # a 9 x 7 grid is legible at 32 x 32
@@ -6,14 +8,29 @@ env:
 tabular:
   episodes: 10000      # training episodes per seed
 
+model:                 # the Cliff preset's cheap, fast-learning model (configs/world/cliff.yaml)
+  deter: 64
+  hidden: 64
+  units: 64
+  stoch: 8
+  classes: 8
+  cnn_depth: 8
+  lr: 1.0e-3
+
+behavior:
+  actor_lr: 1.0e-4
+  critic_lr: 1.0e-3
+
 train:
-  steps: 25000         # Dreamer: environment steps (at 20,000 the last 100 greedy episodes still
-                       # span 11k-20k, before LVS learns the detour: docs/results.md, "Gathering: four seeds")
+  steps: 40000         # budget (the Table IV runs' LVS budget)
+  batch: 8
+  length: 16
+  train_ratio: 128     # 1 update per env step after prefill
   eval_every: 1000
-  recent: 0.5          # half of each batch from the newest 2,000 steps (docs/results.md: "Gathering: ... recency")
-  recent_steps: 2000
+  recent: 0.5          # half of each batch from the newest 2,000 steps (docs/results.md,
+  recent_steps: 2000   # "Gathering: recency")
 
 lvs:
   tie: 0.05            # actions within 0.05 of the best Q share the greedy probability, so
-                       # a flat region is random-walked, not looped (README, "Near ties"); 5 seeds
-                       # at 40k: 2.862 +- 0.234, CV 0.082 (2.800 +- 0.400, CV 0.143 without)
+                       # a flat region is random-walked, not looped; 5 seeds at 40k with the
+                       # small size: 2.862 +- 0.234, CV 0.082 (2.800 +- 0.400, CV 0.143 without)
