@@ -64,12 +64,7 @@ class Agent(nn.Module):
         init_weights(self)
         self.to(device)
         if cfg.train.compile:
-            # In place (state-dict keys unchanged). Measured on the 2-core CPU: the CNN
-            # encoder + decoder of the xs size gain ~9% in bf16 and lose ~10% in fp32,
-            # after 30-40 s of compilation; off by default.
-            for module in (getattr(self.wm, "cnn", None), getattr(self.wm, "image_decoder", None)):
-                if module is not None:
-                    module.compile()
+            compile_networks(self.wm, device)
         m, b = cfg.model, cfg.behavior
         fused = {"fused": True} if device.type in ("cpu", "cuda") else {}
         self.opts = {
@@ -306,6 +301,21 @@ class Agent(nn.Module):
         return (2 * (a - self.action_low) / (self.action_high - self.action_low) - 1).astype(
             np.float32
         )
+
+
+def compile_networks(wm: WorldModel, device: torch.device) -> None:
+    """``train.compile``: ``torch.compile`` the CNN encoder and decoder in place (state-dict
+    keys unchanged) and the RSSM's one-step transitions, which the observe and imagine
+    loops call once per step (launch-bound on a GPU: there with CUDA graphs,
+    ``mode="reduce-overhead"``). Measured on a 2-core CPU: the CNN of the xs size gains
+    ~9% in bf16 and loses ~10% in fp32 after 30-40 s of compilation; off by default."""
+    for module in (getattr(wm, "cnn", None), getattr(wm, "image_decoder", None)):
+        if module is not None:
+            module.compile()
+    mode = "reduce-overhead" if device.type == "cuda" else None
+    rssm = wm.rssm
+    rssm.img_step = torch.compile(rssm.img_step, mode=mode, dynamic=False)
+    rssm.posterior_logits = torch.compile(rssm.posterior_logits, mode=mode, dynamic=False)
 
 
 def precision_is_bf16(precision: str, device: torch.device) -> bool:

@@ -345,7 +345,7 @@ def cmd_train(args: argparse.Namespace) -> int:
     save_config(cfg, run_dir / "config.yaml")
     _print_parameters(trainer.agent, file=sys.stderr)
     results = trainer.run()
-    if results["final_return"] is not None:
+    if results["final_return"] is not None and results.get("solved") is None:
         rate = results["final_success_rate"]
         print(
             f"final greedy return {results['final_return']:.3f} over the last "

@@ -99,9 +99,22 @@ class QCritic(nn.Module):
         """``(Q_rv, Q_lv)``, each ``(..., A)``, for features ``(..., F)``."""
         return self.q_from_hidden(self.hidden(feat, slow), slow)
 
-    def _taken_logits(self, head: Head, h: torch.Tensor, index: torch.Tensor) -> torch.Tensor:
-        # h: (..., U), index: (...) taken actions -> (..., K) logits of those actions,
-        # one matrix product per action over the samples that took it.
+    def taken_logits(
+        self, head: Head, h: torch.Tensor, index: torch.Tensor, gather: bool | None = None
+    ) -> torch.Tensor:
+        """``(..., K)`` logits of the taken actions ``index`` ``(...)`` from torso outputs
+        ``h`` ``(..., U)``.
+
+        ``gather`` (default: on accelerators) computes all actions' logits in one product
+        and gathers, with no host synchronisation; otherwise (the CPU default) one matrix
+        product per action over the samples that took it: A times fewer output products,
+        one synchronisation per action. Both give the same values."""
+        if gather is None:
+            gather = h.device.type != "cpu"
+        if gather:
+            logits = head.out(h).view(*h.shape[:-1], self.actions, self.bins)  # (..., A, K)
+            pick = index[..., None, None].expand(*index.shape, 1, self.bins)
+            return logits.gather(-2, pick).squeeze(-2)
         weight = head.out.weight.view(self.actions, self.bins, -1)  # (A, K, U)
         bias = head.out.bias.view(self.actions, self.bins)  # (A, K)
         flat_h, flat_i = h.reshape(-1, h.shape[-1]), index.reshape(-1)
@@ -146,11 +159,11 @@ class QCritic(nn.Module):
                 slow_hidden = self.hidden(feat, slow=True)
         total = 0.0
         for part, target, mask in (("rv", rv, None), ("lv", lv, lv_mask)):
-            logits = self._taken_logits(self.net[part], hidden[part], index)  # (..., K)
+            logits = self.taken_logits(self.net[part], hidden[part], index)  # (..., K)
             loss = self.twohot.nll(logits, target.detach())
             if slowreg:
                 with torch.no_grad():
-                    slow = self._taken_logits(self.slow[part], slow_hidden[part], index)
+                    slow = self.taken_logits(self.slow[part], slow_hidden[part], index)
                     slow_mean = self.twohot.mean(slow)
                 loss = loss + slowreg * self.twohot.nll(logits, slow_mean)
             if mask is None:

@@ -29,6 +29,7 @@ from dreamer_lvs.networks import unimix_probs
 
 MODES = ("code", "distance", "oracle", "off")
 LATENT_MODES = ("code", "distance")
+DISTANCE_CHUNK = 2**24  # elements of one chunk of the ``distance`` comparison
 
 
 def key_id(key: Hashable) -> int:
@@ -73,8 +74,15 @@ def same_state(
         return differ <= threshold + 1e-6
     if mode == "distance":
         probs = unimix_probs(logits.float(), unimix)  # (L, N, S, K)
-        tv = 0.5 * (probs[:, None] - probs[None, :]).abs().sum(-1).mean(-1)  # (L, L, N)
-        return tv <= threshold + 1e-6
+        out = torch.empty(L, L, N, dtype=torch.bool, device=logits.device)
+        # Rows of the pairwise (rows, L, N, S, K) difference at a time: at most about
+        # DISTANCE_CHUNK elements (a whole (L, L, N, S, K) tensor is ~1 GB at xs sizes).
+        rows = max(1, DISTANCE_CHUNK // max(1, probs[0].numel() * L))
+        for i in range(0, L, rows):
+            diff = probs[i : i + rows, None] - probs[None, :]  # (rows, L, N, S, K)
+            tv = 0.5 * diff.abs().sum(-1).mean(-1)  # (rows, L, N)
+            out[i : i + rows] = tv <= threshold + 1e-6
+        return out
     raise ValueError(f"unknown revisit mode '{mode}' (known: {', '.join(MODES)})")
 
 

@@ -151,10 +151,15 @@ class RSSM(nn.Module):
         state, action = self._reset(state, action, is_first, init)
         prior = self.img_step(state, action, greedy)
         projected = self.obs_embed(embed) if projected is None else projected
-        x = self.obs_deter(prior["deter"]) + projected
-        logits = self.obs_out(x).view(-1, self.stoch, self.classes)
+        logits = self.posterior_logits(prior["deter"], projected)
         post = {"deter": prior["deter"], "stoch": self._sample(logits, greedy), "logits": logits}
         return post, prior
+
+    def posterior_logits(self, deter: torch.Tensor, projected: torch.Tensor) -> torch.Tensor:
+        """Posterior logits ``(N, S, K)`` from the deter state ``(N, D)`` and the projected
+        embedding ``obs_embed(embed)`` ``(N, hidden)``."""
+        x = self.obs_deter(deter) + projected
+        return self.obs_out(x).view(-1, self.stoch, self.classes)
 
     # ------------------------------------------------------------- sequences
 

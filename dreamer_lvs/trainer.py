@@ -369,7 +369,9 @@ class Trainer:
     def _evaluate(self, start: float) -> None:
         c, t = self.counters, self.cfg.train
         seed = stream_seed(self.cfg.seed, EVALUATION, c.evals)
+        began = time.perf_counter()
         result = evaluate(self.agent, self.eval_env, t.eval_episodes, seed, self.cfg)
+        eval_s = time.perf_counter() - began
         c.evals += 1
         episodes = result["episodes"]
         returns = [e["return"] for e in episodes]
@@ -381,6 +383,7 @@ class Trainer:
             "success_rate": None if None in successes else float(np.mean(successes)),
             "returns": returns,
             "lengths": [e["length"] for e in episodes],
+            "eval_s": eval_s,
         }
         keys = ("trap_states", "trap", "trap_states_held", "cycle_rate")
         for key in (*keys, "revisit_precision", "revisit_recall"):

@@ -1,0 +1,26 @@
+# ViZDoom navigation preset, sized for time to result on 2 CPU cores; merged after
+# configs/defaults.yaml. A size preset (--size) wins over the dimensions and step counts
+# here. Figures: docs/performance.md, "Time to result" (bench --to-result, LVS, pixels).
+env:
+  name: doom
+  image_size: 64      # the first-person view: the corridor and the target pad are legible at 64
+
+model:                # the Cliff preset's cheap, fast-learning model (configs/world/cliff.yaml)
+  deter: 64
+  hidden: 64
+  units: 64
+  stoch: 8
+  classes: 8
+  cnn_depth: 8        # 8-16-32-64 channels at 64 px
+  lr: 1.0e-3
+
+behavior:
+  actor_lr: 1.0e-4
+  critic_lr: 1.0e-3
+
+train:
+  steps: 60000        # budget
+  batch: 8
+  length: 16
+  train_ratio: 128    # 1 update per env step after prefill
+  eval_every: 2000     # 20 episodes of up to 300 steps

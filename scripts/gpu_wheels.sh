@@ -1,0 +1,14 @@
+#!/usr/bin/env bash
+# Fetch, into .whl/, the wheels that scripts/gpu_check.sh needs on a GPU machine with no
+# network whose Python (3.12) already holds torch, numpy, scipy, einops, opencv, pyyaml,
+# tqdm, tensorboard and pytest: the worlds' gymnasium and mujoco, and their needs.
+# Usage (from the repository root, on a machine with network): bash scripts/gpu_wheels.sh
+set -euo pipefail
+grep -qx '/.whl/' .git/info/exclude 2>/dev/null || echo '/.whl/' >> .git/info/exclude
+platforms=()
+for n in 17 27 28 31 34 35; do platforms+=(--platform "manylinux_2_${n}_x86_64"); done
+python3 -m pip download -q --no-deps --only-binary=:all: --python-version 3.12 \
+    --implementation cp "${platforms[@]}" --platform manylinux2014_x86_64 -d .whl \
+    "gymnasium==1.2.2" "farama-notifications==0.0.4" "mujoco==3.3.7" "glfw==2.10.0" \
+    "pyopengl==3.1.10"
+ls -l .whl
