@@ -481,7 +481,9 @@ def cmd_to_result(args: argparse.Namespace) -> int:
                 file=sys.stderr,
             )
 
-    results = to_result.run(jobs, args.jobs, args.threads, on_done=done)
+    # Each seed's process gets its share of the cores: more threads than cores stall.
+    threads = args.threads or max(1, (os.cpu_count() or 1) // args.jobs)
+    results = to_result.run(jobs, args.jobs, threads, on_done=done)
     payload = {"results": results, "summary": to_result.summary(results)}
     if args.out:
         atomic_write_json(args.out, payload)
@@ -666,7 +668,12 @@ def build_parser() -> Parser:
     bench.add_argument("--size", nargs="+", default=["xs"], help="size presets (xs)")
     bench.add_argument("--device", default="auto", help="auto (default), cpu, cuda")
     bench.add_argument("--updates", type=positive_int, default=12, help="timed updates (12)")
-    bench.add_argument("--threads", type=non_negative_int, default=0, help="torch threads")
+    bench.add_argument(
+        "--threads",
+        type=non_negative_int,
+        default=0,
+        help="torch threads (0: all cores; --to-result: the cores divided by --jobs)",
+    )
     bench.add_argument("--worlds", action="store_true", help="benchmark the worlds instead")
     bench.add_argument("--json", action="store_true", help="print JSON")
     bench.add_argument(

@@ -238,6 +238,8 @@ class Trainer:
         start = time.perf_counter()
         self.speed = Speed(start, c.env_steps, c.updates)
         last_log = (c.env_steps, c.updates, start)
+        # A solved run stays solved on resume (set train.solve_at=null to train on).
+        self.stop_requested = c.solved and t.solve_at is not None
         try:
             self._reset()  # on resume the interrupted episode is dropped
             while c.env_steps < t.steps and not self.stop_requested:

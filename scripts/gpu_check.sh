@@ -23,7 +23,12 @@ else
     export PYTHONPATH="$PWD"
 fi
 cli=("$py" -m dreamer_lvs.cli)
-device=${DEVICE:-cuda}  # DEVICE=cpu: a dry run of the plumbing where there is no GPU
+# A dry run of the plumbing where there is no GPU:
+#   DEVICE=cpu SIZES=tiny SEEDS=1 LIMIT=20 bash scripts/gpu_check.sh /tmp/gpu-check
+device=${DEVICE:-cuda}
+sizes=${SIZES:-tiny small xs medium large}
+seeds=${SEEDS:-4}
+limit=${LIMIT:-210}
 start=$(date +%s)
 step() { echo "== $1 ($(($(date +%s) - start)) s)" | tee -a "$out/steps.log"; }
 
@@ -38,15 +43,15 @@ echo "rc $?" >> "$out/tests.log"
 
 for precision in fp32 bf16; do
     step "bench $precision"
-    timeout 75 "${cli[@]}" bench --size tiny small xs medium large --device "$device" \
+    timeout 90 "${cli[@]}" bench --size $sizes --device "$device" \
         --updates 8 --set train.precision="$precision" --json \
         > "$out/bench-$precision.json" 2>> "$out/steps.log"
 done
 
 step "time to result: cliff and youbot, LVS, 4 seeds each, in parallel"
 for world in cliff youbot; do
-    timeout 260 "${cli[@]}" bench --to-result --env "$world" --method lvs --seeds 4 --jobs 4 \
-        --threads 2 --limit 240 --set train.device="$device" --out "$out/to-result-$world.json" \
+    timeout 230 "${cli[@]}" bench --to-result --env "$world" --method lvs --seeds "$seeds" \
+        --jobs "$seeds" --threads 2 --limit "$limit" --set train.device="$device" --out "$out/to-result-$world.json" \
         > "$out/to-result-$world.txt" 2>&1 &
 done
 wait

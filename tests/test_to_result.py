@@ -182,3 +182,15 @@ def test_speed_rates_follow_the_window_and_skip_the_prefill():
     steps, updates = speed.rates()
     assert steps == pytest.approx(10.0) and updates == pytest.approx(2.0)
     assert speed.trained_rate(prefill=100) == pytest.approx(10.0)
+
+
+def test_a_solved_run_stays_solved_on_resume(tmp_path):
+    from dreamer_lvs.config import load_config, train_presets
+    from dreamer_lvs.trainer import Trainer
+
+    sets = [*TINY_SET, "env.obs=pixels", "train.solve_at=0", "train.confirm_episodes=2"]
+    first = Trainer(load_config(train_presets("cliff"), sets), tmp_path, progress=False).run()
+    assert first["solved"] and first["env_steps"] == 40
+    more = load_config(train_presets("cliff"), [*sets, "train.steps=400"])
+    again = Trainer(more, tmp_path, resume=True, progress=False).run()
+    assert again["solved"] and again["env_steps"] == 40 and again["updates"] == first["updates"]

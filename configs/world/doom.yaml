@@ -5,7 +5,8 @@ env:
   name: doom
   image_size: 64      # the first-person view: the corridor and the target pad are legible at 64
 
-model:                # the Cliff preset's cheap, fast-learning model (configs/world/cliff.yaml)
+model:                # the Cliff preset's networks and rates: LVS not solved in 900 s (11,582
+                      # env steps, no training episode reached the target; docs/performance.md)
   deter: 64
   hidden: 64
   units: 64
@@ -23,4 +24,4 @@ train:
   batch: 8
   length: 16
   train_ratio: 128    # 1 update per env step after prefill
-  eval_every: 2000     # 20 episodes of up to 300 steps
+  eval_every: 2000    # 20 greedy episodes of up to 300 steps: 3.1% of the wall

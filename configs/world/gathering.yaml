@@ -8,7 +8,8 @@ env:
 tabular:
   episodes: 10000      # training episodes per seed
 
-model:                 # the Cliff preset's cheap, fast-learning model (configs/world/cliff.yaml)
+model:                 # the Cliff preset's networks and rates: LVS solved 3/3 seeds in 173-462 s
+                       # (median 388 s, 6,000-13,000 env steps; docs/performance.md)
   deter: 64
   hidden: 64
   units: 64
@@ -26,7 +27,7 @@ train:
   batch: 8
   length: 16
   train_ratio: 128     # 1 update per env step after prefill
-  eval_every: 1000
+  eval_every: 1000     # 20 greedy episodes with the trap analysis: 1.3-2.1% of the wall
   recent: 0.5          # half of each batch from the newest 2,000 steps (docs/results.md,
   recent_steps: 2000   # "Gathering: recency")
 

@@ -5,7 +5,8 @@ env:
   name: jaco
   image_size: 64      # the cube and grip at 64 x 64 (at 32 the cube is 2 px)
 
-model:                # the Cliff preset's cheap, fast-learning model (configs/world/cliff.yaml)
+model:                # the Cliff preset's networks and rates: LVS solved 3/3 seeds in 85-90 s
+                      # (2,000 env steps; docs/performance.md)
   deter: 64
   hidden: 64
   units: 64
@@ -23,4 +24,4 @@ train:
   batch: 8
   length: 16
   train_ratio: 128    # 1 update per env step after prefill
-  eval_every: 1000     # 20 episodes of up to 100 steps
+  eval_every: 1000    # 20 greedy episodes of up to 100 steps: 0.7% of the wall
