@@ -532,5 +532,5 @@ def _progress(total: int, initial: int, enabled: bool):
         unit="step",
         dynamic_ncols=True,
         mininterval=0.5,
-        bar_format="{l_bar}{bar}| {n_fmt}/{total_fmt} [{elapsed}, {postfix}]",
+        bar_format="{l_bar}{bar}| {n_fmt}/{total_fmt} [{elapsed}{postfix}]",
     )

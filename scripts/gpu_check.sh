@@ -4,7 +4,8 @@
 #   2. `bench` for every size, fp32 and bf16;
 #   3. the time-to-result benchmark for cliff and youbot with LVS, four seeds each, all
 #      eight as parallel processes on the one GPU (two CPU threads each).
-# Every step writes JSON (or a log) into OUT_DIR; a step that fails does not stop the next.
+# Every step writes JSON (or a log) into OUT_DIR, eight files in all; a step that fails does
+# not stop the next.
 # Usage, from the repository root:  bash scripts/gpu_check.sh OUT_DIR
 # Python: $PYTHON (default python3) with torch for CUDA and the project's dependencies;
 # wheels in .whl/ (scripts/gpu_wheels.sh) are installed first where there is no network.
@@ -48,11 +49,11 @@ for precision in fp32 bf16; do
         > "$out/bench-$precision.json" 2>> "$out/steps.log"
 done
 
-step "time to result: cliff and youbot, LVS, 4 seeds each, in parallel"
+step "time to result: cliff and youbot, LVS, $seeds seeds each, in parallel"
 for world in cliff youbot; do
     timeout 230 "${cli[@]}" bench --to-result --env "$world" --method lvs --seeds "$seeds" \
         --jobs "$seeds" --threads 2 --limit "$limit" --set train.device="$device" --out "$out/to-result-$world.json" \
-        > "$out/to-result-$world.txt" 2>&1 &
+        >> "$out/to-result.log" 2>&1 &
 done
 wait
 step "done"

@@ -9,6 +9,6 @@ platforms=()
 for n in 17 27 28 31 34 35; do platforms+=(--platform "manylinux_2_${n}_x86_64"); done
 python3 -m pip download -q --no-deps --only-binary=:all: --python-version 3.12 \
     --implementation cp "${platforms[@]}" --platform manylinux2014_x86_64 -d .whl \
-    "gymnasium==1.2.2" "farama-notifications==0.0.4" "mujoco==3.3.7" "glfw==2.10.0" \
-    "pyopengl==3.1.10"
+    "gymnasium==1.4.0" "farama-notifications==0.0.6" "mujoco==4.2.0" "mujoco-core==4.2.0" \
+    "glfw==2.11.1" "pyopengl==4.0.0"
 ls -l .whl

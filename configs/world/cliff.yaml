@@ -9,7 +9,7 @@ tabular:
   episodes: 3000      # training episodes per seed
 
 model:
-  deter: 64           # 64-wide nets: 0.037 s/update on 1 core, 7x fewer s/update than 256 wide
+  deter: 64           # 64 wide: 0.033 CPU s per LVS update, 12x less than the small size's 0.396
   hidden: 64
   units: 64
   stoch: 8            # 8 x 8 latents; 32-wide nets with them did not solve in 10,000 steps
@@ -22,8 +22,8 @@ behavior:
   critic_lr: 1.0e-3   # with model.lr, the lever on updates to solve (see model.lr)
 
 train:
-  steps: 20000        # budget; LVS solves in 4,000-7,500 (bench --to-result), baselines get 20,000
+  steps: 20000        # budget; LVS solved seeds 0-2 at 3,500-4,500 steps in 95-123 s
   batch: 8            # B 8 x T 16 = 128 frames per update: cheap updates, many of them
   length: 16
   train_ratio: 128    # 1 update per env step after prefill
-  eval_every: 500     # 20 greedy episodes cost about 1 s here (under 2% of the wall)
+  eval_every: 500     # 20 greedy episodes: 1.3-2.2% of the wall for LVS, 2.7-3.9% for TA
