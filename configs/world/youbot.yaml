@@ -5,8 +5,7 @@ env:
   name: youbot
   image_size: 32      # the overhead view of six cells is legible at 32 x 32
 
-model:                # the Cliff preset's networks and rates: LVS not solved in 2 seeds (best
-                      # greedy 5.67 and 5.18 of 5.7; docs/performance.md)
+model:                # the Cliff preset's networks and rates
   deter: 64
   hidden: 64
   units: 64
@@ -25,3 +24,8 @@ train:
   length: 16
   train_ratio: 128    # 1 update per env step after prefill
   eval_every: 4000    # 20 greedy episodes of up to 200 steps took 3.7-4.1 s: 5% of the wall at 2,000
+
+lvs:
+  explore_final: 0.05 # exploration 0.3 -> 0.05 over the first 30,000 env steps: 3/3 seeds
+  explore_steps: 30000 # solved in 528-947 s (median 817); at a constant 0.3 seeds 0-1 were not
+                       # solved in 30 and 37 minutes (greedy episodes circled after five cells)

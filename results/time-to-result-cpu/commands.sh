@@ -7,8 +7,11 @@ B="dreamer-lvs bench --to-result --jobs 1 --threads 1"
 $B --env cliff --method lvs --seeds 3 --limit 600 --out cliff-lvs.json
 $B --env gathering --method lvs --seeds 1 --limit 1500 --set record.every=0 --out gathering-lvs-0.json
 $B --env gathering --method lvs --seeds 2 --first-seed 1 --limit 1500 --out gathering-lvs-12.json
-$B --env youbot --method lvs --seeds 1 --limit 1800 --set record.every=0 --set train.eval_every=2000 --set train.steps=60000 --out youbot-lvs-0.json
-$B --env youbot --method lvs --seeds 1 --first-seed 1 --limit 3600 --set train.eval_every=2000 --set train.steps=60000 --out youbot-lvs-1.json
+$B --env youbot --method lvs --seeds 1 --limit 1800 --set record.every=0 --set train.eval_every=2000 --set train.steps=60000 --set lvs.explore_final=0.3 --out youbot-lvs-constant-explore-0.json
+$B --env youbot --method lvs --seeds 1 --first-seed 1 --limit 3600 --set train.eval_every=2000 --set train.steps=60000 --set lvs.explore_final=0.3 --out youbot-lvs-constant-explore-1.json
+# youBot with its preset (exploration 0.3 -> 0.05 over 30,000 env steps)
+$B --env youbot --method lvs --seeds 1 --limit 1500 --out youbot-lvs-0.json
+dreamer-lvs bench --to-result --jobs 2 --threads 1 --env youbot --method lvs --seeds 2 --first-seed 1 --limit 1200 --out youbot-lvs-12.json
 $B --env doom --method lvs --seeds 1 --limit 900 --out doom-lvs.json
 $B --env jaco --method lvs --seeds 1 --limit 900 --out jaco-lvs-0.json
 $B --env jaco --method lvs --seeds 2 --first-seed 1 --limit 900 --out jaco-lvs-12.json
