@@ -53,18 +53,19 @@ def check_update_and_act(trainer: Trainer, dtype: torch.dtype) -> None:
         assert agent.wm.reward_head(feat).dtype == dtype
 
 
-@pytest.mark.parametrize("method, extra", METHODS)
-@pytest.mark.parametrize("precision, dtype", [("fp32", torch.float32), ("bf16", torch.bfloat16)])
-def test_update_and_act_on_the_cpu(tmp_path, method, extra, precision, dtype):
-    check_update_and_act(trainer_on(tmp_path, "cpu", precision, method, extra), dtype)
+ON_CUDA = (pytest.mark.cuda, CUDA)
+SETTINGS = [
+    ("cpu", "fp32", torch.float32),
+    ("cpu", "bf16", torch.bfloat16),
+    pytest.param("cuda", "auto", torch.bfloat16, marks=ON_CUDA),
+    pytest.param("cuda", "fp32", torch.float32, marks=ON_CUDA),
+]
 
 
-@pytest.mark.cuda
-@CUDA
 @pytest.mark.parametrize("method, extra", METHODS)
-@pytest.mark.parametrize("precision, dtype", [("auto", torch.bfloat16), ("fp32", torch.float32)])
-def test_update_and_act_on_cuda(tmp_path, method, extra, precision, dtype):
-    check_update_and_act(trainer_on(tmp_path, "cuda", precision, method, extra), dtype)
+@pytest.mark.parametrize("device, precision, dtype", SETTINGS)
+def test_update_and_act(tmp_path, method, extra, device, precision, dtype):
+    check_update_and_act(trainer_on(tmp_path, device, precision, method, extra), dtype)
 
 
 @pytest.mark.cuda
