@@ -62,6 +62,7 @@ class Agent(nn.Module):
         feat = self.wm.rssm.feat_dim
         self.behavior = make_behavior(cfg.train.method, feat, self.actions, self.discrete, cfg)
         init_weights(self)
+        self.behavior.critic.sync_slow()  # the slow critics start as copies of the fast ones
         self.to(device)
         if cfg.train.compile:
             compile_networks(self.wm, device)

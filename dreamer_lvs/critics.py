@@ -56,6 +56,11 @@ class Critic(nn.Module):
         for slow, fast in zip(self.slow.parameters(), self.net.parameters(), strict=True):
             slow.lerp_(fast, fraction)
 
+    @torch.no_grad()
+    def sync_slow(self) -> None:
+        """Make the slow copy equal to the critic (after the critic is (re)initialised)."""
+        self.slow.load_state_dict(self.net.state_dict())
+
 
 class QCritic(nn.Module):
     """LVS's dual critic: ``Q_rv(s, a)`` and ``Q_lv(s, a)`` for every discrete action, each
@@ -180,6 +185,11 @@ class QCritic(nn.Module):
     def update_slow(self, fraction: float) -> None:
         for slow, fast in zip(self.slow.parameters(), self.net.parameters(), strict=True):
             slow.lerp_(fast, fraction)
+
+    @torch.no_grad()
+    def sync_slow(self) -> None:
+        """Make the slow copy equal to the critic (after the critic is (re)initialised)."""
+        self.slow.load_state_dict(self.net.state_dict())
 
 
 class ReturnNorm(nn.Module):

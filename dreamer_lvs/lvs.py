@@ -251,7 +251,8 @@ class LVSBehavior(nn.Module):
 
     def imagine(self, wm, start: State, start_cont: torch.Tensor):
         """Imagined windows from (a subset of) ``start``; like ``ImagBehavior.imagine``
-        plus the latent logits ``(H + 1, N, S, K)`` for revisit detection."""
+        plus the prior latent logits ``(H + 1, N, S, K)`` of every state (the start
+        state's included) for revisit detection."""
         n = start_cont.shape[0]
         if self.lvs.starts and self.lvs.starts < n:
             pick = torch.randperm(n, device=start_cont.device)[: self.lvs.starts]
@@ -262,9 +263,13 @@ class LVSBehavior(nn.Module):
             feat = wm.rssm.feature(states)  # (H+1, N, F)
             reward = wm.reward(feat[1:])  # (H, N)
             cont = wm.cont(feat[1:], mode=self.cfg.cont_mode)  # (H, N)
+            # Revisit detection compares every state on prior logits: the start state is a
+            # posterior, so its logits are replaced by the prior's at its deter state.
+            logits = states["logits"].clone()  # (H+1, N, S, K)
+            logits[0] = wm.rssm.prior_logits(start["deter"]).to(logits.dtype)
         disc = self.cfg.discount * cont
         weight = torch.cumprod(torch.cat([start_cont[None], disc[:-1]], 0), 0)  # (H, N)
-        return feat, action, reward, cont, weight.detach(), states["logits"]
+        return feat, action, reward, cont, weight.detach(), logits
 
     uses_replay = True  # loss() also takes the replayed batch and its posterior
 

@@ -88,7 +88,7 @@ class RSSM(nn.Module):
     def initial(self, n: int) -> State:
         """The learned initial state of ``n`` sequences (deter = tanh(w), stoch = prior mode)."""
         deter = torch.tanh(self.initial_deter).expand(n, -1)
-        logits = self._prior_logits(deter)
+        logits = self.prior_logits(deter)
         stoch = F.one_hot(logits.argmax(-1), self.classes).to(deter.dtype)
         return {"deter": deter, "stoch": stoch, "logits": logits}
 
@@ -97,7 +97,8 @@ class RSSM(nn.Module):
         stoch = state["stoch"].flatten(-2)
         return torch.cat([state["deter"], stoch.to(state["deter"].dtype)], -1)
 
-    def _prior_logits(self, deter: torch.Tensor) -> torch.Tensor:
+    def prior_logits(self, deter: torch.Tensor) -> torch.Tensor:
+        """Prior logits ``(..., S, K)`` of deter states ``(..., D)``."""
         return self.img_out(deter).view(*deter.shape[:-1], self.stoch, self.classes)
 
     def _sample(self, logits: torch.Tensor, greedy: bool = False) -> torch.Tensor:
@@ -130,7 +131,7 @@ class RSSM(nn.Module):
         """Prior transition: ``(N, ...)`` state and ``(N, A)`` action -> next prior state."""
         x = self.img_in(torch.cat([state["stoch"].flatten(1).to(action.dtype), action], -1))
         deter = self.gru(x, state["deter"])
-        logits = self._prior_logits(deter)
+        logits = self.prior_logits(deter)
         return {"deter": deter, "stoch": self._sample(logits, greedy), "logits": logits}
 
     def obs_step(
