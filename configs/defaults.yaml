@@ -33,6 +33,7 @@ model:
   free_nats: 1.0          # Free bits applied to the dynamics and representation KL.
   dyn_scale: 0.5          # Weight of the dynamics KL loss.
   rep_scale: 0.1          # Weight of the representation KL loss.
+  prior_heads: 0.0        # Weight of the reward and continue losses on prior features (imagination's states); 0 = DreamerV3's.
   lr: 0.0001              # World-model Adam learning rate.
   eps: 1.0e-8             # World-model Adam epsilon.
   clip: 1000.0            # World-model gradient norm clip.

@@ -85,6 +85,8 @@ class Agent(nn.Module):
             "cont": 1.0,
             "dyn": m.dyn_scale,
             "rep": m.rep_scale,
+            "reward_prior": m.prior_heads,
+            "cont_prior": m.prior_heads,
         }
         self.bf16 = precision_is_bf16(cfg.train.precision, device)
         self.nonfinite = 0

@@ -121,6 +121,11 @@ class ModelConfig:
     free_nats: float = _opt(1.0, "Free bits applied to the dynamics and representation KL.")
     dyn_scale: float = _opt(0.5, "Weight of the dynamics KL loss.")
     rep_scale: float = _opt(0.1, "Weight of the representation KL loss.")
+    prior_heads: float = _opt(
+        0.0,
+        "Weight of the reward and continue losses on prior features, the states imagination "
+        "sees; 0 = DreamerV3's (posterior features only).",
+    )
     lr: float = _opt(1e-4, "World-model Adam learning rate.")
     eps: float = _opt(1e-8, "World-model Adam epsilon.")
     clip: float = _opt(1000.0, "World-model gradient norm clip.")

@@ -2,9 +2,9 @@
 
 Time-awareness (TA; Pardo et al. 2018, the paper's baseline) puts the elapsed time into
 the observation so that the time limit becomes an observable end: the fraction of the
-horizon elapsed, ``t / horizon`` in [0, 1], is appended as an extra image channel
-(uint8, ``round(255 t / horizon)``) to pixel observations and as an extra element to
-vector observations. The trainer then records a timeout as a termination for ``ta``.
+horizon elapsed, ``t / horizon`` in [0, 1], is appended as an extra image channel to
+pixel observations (:func:`time_channel`) and as an extra element to vector observations.
+The trainer then records a timeout as a termination for ``ta``.
 """
 
 from __future__ import annotations
@@ -13,6 +13,22 @@ import gymnasium as gym
 import numpy as np
 
 import worlds
+
+
+def time_channel(height: int, width: int, fraction: float) -> np.ndarray:
+    """``(H, W, 1)`` uint8 channel whose mean is ``255 * fraction`` to ``1 / (H W)``.
+
+    A constant ``round(255 * fraction)`` has 256 levels, so with a horizon above 255 (Doom:
+    300) neighbouring steps would look the same. Here the channel holds ``floor(v)``,
+    ``v = 255 * fraction``, and its first ``round((v - floor(v)) H W)`` pixels in raster
+    order one more: every step of a horizon up to ``255 H W`` gets its own channel.
+    """
+    value = 255.0 * min(max(fraction, 0.0), 1.0)
+    base = int(np.floor(value))
+    extra = round((value - base) * height * width)
+    flat = np.full(height * width, base, np.uint8)
+    flat[:extra] += 1
+    return flat.reshape(height, width, 1)
 
 
 class TimeAware(gym.ObservationWrapper):
@@ -70,7 +86,7 @@ class TimeAware(gym.ObservationWrapper):
             return out
         observation = np.asarray(observation)
         if observation.ndim == 3:
-            channel = np.full(observation.shape[:2] + (1,), round(255 * fraction), np.uint8)
+            channel = time_channel(*observation.shape[:2], fraction)
             return np.concatenate([observation, channel], -1)
         return np.append(observation, np.float32(fraction)).astype(np.float32)
 

@@ -17,14 +17,16 @@ from typing import Any
 class RunLogger:
     """Appends records to the JSON-lines files of a run folder and to TensorBoard."""
 
-    def __init__(self, run_dir: str | Path, tensorboard: bool = True):
+    def __init__(
+        self, run_dir: str | Path, tensorboard: bool = True, purge_step: int | None = None
+    ):
         self.dir = Path(run_dir)
         self.files: dict[str, Any] = {}
         self.writer = None
-        if tensorboard:
+        if tensorboard:  # purge_step: TensorBoard hides events from it on (a resume)
             from torch.utils.tensorboard import SummaryWriter
 
-            self.writer = SummaryWriter(str(self.dir / "tensorboard"))
+            self.writer = SummaryWriter(str(self.dir / "tensorboard"), purge_step=purge_step)
         self.sums: dict[str, float] = defaultdict(float)
         self.counts: dict[str, int] = defaultdict(int)
 

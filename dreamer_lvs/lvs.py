@@ -150,7 +150,8 @@ def replay_targets(
     ``G_t = r_{t+1} + discount (1 - terminal_{t+1}) G_{t+1}`` while the episode goes on;
     at the last step of the window and at a final state ``G_t = V(s_t)`` (0 if terminal).
     ``t_lv(t)`` is the last step ``i > t`` of the same episode in the window with
-    ``same[t, i]`` (a final or window-end state counts), else t. Then
+    ``same[t, i]`` (a final or window-end state counts, a terminal one does not), else t.
+    Then
     ``rv(t) = G_t - G_{t_lv(t)}`` and ``lv(t) = G_t`` at last visits.
 
     Args:
@@ -180,7 +181,9 @@ def replay_targets(
     episode = first.long().cumsum(1)  # (B, T)
     time = torch.arange(T, device=reward.device)
     later = time[None, :] > time[:, None]  # (T, T)
-    revisit = same.permute(2, 0, 1) & later[None] & (episode[:, :, None] == episode[:, None, :])
+    # A terminal state takes no action and has no value: it is never a revisit of s_t.
+    same_episode = episode[:, :, None] == episode[:, None, :]  # (B, T, T)
+    revisit = same.permute(2, 0, 1) & later[None] & same_episode & ~terminal[:, None, :]
     index = torch.where(revisit, time[None, None, :], -1).amax(-1)  # (B, T)
     own = time[None, :].expand(B, T)
     last_index = torch.where(index >= 0, index, own)

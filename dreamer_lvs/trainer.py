@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import collections
 import dataclasses
+import json
 import math
 import signal
 import sys
@@ -32,7 +33,7 @@ from dreamer_lvs.checkpoint import (
 from dreamer_lvs.config import Config, config_to_dict
 from dreamer_lvs.envs import make_env
 from dreamer_lvs.evaluation import evaluate, run_episodes
-from dreamer_lvs.io import atomic_write_json
+from dreamer_lvs.io import atomic_write_json, atomic_write_text
 from dreamer_lvs.logger import RunLogger, read_jsonl
 from dreamer_lvs.replay import Replay
 from dreamer_lvs.revisit import key_id
@@ -62,6 +63,8 @@ class Counters:
     wall_s: float = 0.0
     confirmations: int = 0
     solved: bool = False
+    cut: int = 0  # training episodes cut by a stop between episode ends (not resumed)
+    episode_steps: int = 0  # steps of the episode in progress at the checkpoint
 
 
 def seed_everything(seed: int) -> None:
@@ -85,6 +88,27 @@ def world_max_return(name: str) -> float | None:
         return worlds.spec(name).max_return
     except ValueError:
         return None
+
+
+LOGS = ("metrics", "episodes", "evals")
+
+
+def truncate_logs(run_dir: Path, env_steps: int) -> int:
+    """Drop the JSON-lines rows of ``run_dir`` logged after env step ``env_steps`` (each
+    file rewritten atomically, only when it has such rows); returns the first TensorBoard
+    step to purge, ``env_steps + 1``."""
+    for name in LOGS:
+        path = run_dir / f"{name}.jsonl"
+        rows = read_jsonl(path)
+        kept = [r for r in rows if r.get("env_step", 0) <= env_steps]
+        if len(kept) < len(rows) or (path.is_file() and len(rows) < _line_count(path)):
+            atomic_write_text(path, "".join(json.dumps(r) + "\n" for r in kept))
+    return env_steps + 1
+
+
+def _line_count(path: Path) -> int:
+    with open(path, "rb") as f:
+        return sum(1 for line in f if line.strip())
 
 
 def to_tensors(batch: dict[str, np.ndarray], device: torch.device) -> dict[str, torch.Tensor]:
@@ -148,21 +172,38 @@ class Trainer:
         self.rng = stream_rng(cfg.seed, PREFILL)
         self.counters = Counters()
         self.max_return = world_max_return(cfg.env.name)
+        self.last_return = math.nan
+        self.loop_state: dict[str, Any] = {}
         if resume:
             self._restore()
-        self.logger = RunLogger(self.dir)
+        # Log rows written after the checkpoint (by a killed run) are dropped: the resumed
+        # run writes them again, so the logs match an uninterrupted run's.
+        purge = truncate_logs(self.dir, self.counters.env_steps) if resume else None
+        self.logger = RunLogger(self.dir, purge_step=purge)
+        if resume and (means := self.loop_state.get("metric_sums")) is not None:
+            self.logger.sums.update(means["sums"])
+            self.logger.counts.update(means["counts"])
         self.stop_requested = False
+        self.checkpoint_due = False
+        self.run_start: float | None = None
         self.zero_action = np.zeros(self.agent.actions, np.float32)
-        self.last_return = math.nan
         self.last_greedy = math.nan
         self.updates_at_start = self.counters.updates
 
     # ----------------------------------------------------------- checkpoints
 
     def checkpoint(self) -> None:
-        """Flush the replay's pending chunk, then write the checkpoint atomically."""
+        """Flush the replay's pending chunk, then write the checkpoint atomically.
+
+        The loop checkpoints every ``train.checkpoint_every`` updates at the next episode
+        end, so that a run killed later resumes exactly where an uninterrupted one would
+        be; only the checkpoint at a stop may fall inside an episode."""
         self.replay.flush()
         self.counters.replay_steps = self.replay.steps
+        self.counters.episode_steps = getattr(self, "episode_length", 0)
+        counters = dataclasses.asdict(self.counters)
+        if self.run_start is not None:  # mid-run: the wall so far
+            counters["wall_s"] += time.perf_counter() - self.run_start
         rng = {
             "torch": torch.get_rng_state(),
             "numpy": self.rng.bit_generator.state,
@@ -173,8 +214,12 @@ class Trainer:
         payload = {
             "agent": self.agent.state_dict(),
             "optimisers": {k: opt.state_dict() for k, opt in self.agent.opts.items()},
-            "counters": dataclasses.asdict(self.counters),
+            "counters": counters,
             "rng": rng,
+            "loop": {
+                "last_return": self.last_return,
+                "metric_sums": {"sums": dict(self.logger.sums), "counts": dict(self.logger.counts)},
+            },
             "config": config_to_dict(self.cfg),
         }
         save_checkpoint(self.dir / FILENAME, payload)
@@ -203,6 +248,11 @@ class Trainer:
             raise CheckpointError(f"checkpoint in '{self.dir}' does not fit: {reason}") from None
         self.agent.nonfinite = self.counters.nonfinite
         self.replay.load(limit=self.counters.replay_steps)
+        self.loop_state = data.get("loop", {})
+        self.last_return = float(self.loop_state.get("last_return", math.nan))
+        if self.counters.episode_steps:  # stopped inside an episode: it is not resumed
+            self.counters.cut += 1
+            self.counters.episode_steps = 0
 
     # ------------------------------------------------------------------ loop
 
@@ -236,6 +286,7 @@ class Trainer:
         previous = signal.signal(signal.SIGINT, self._on_sigint)
         bar = _progress(t.steps, c.env_steps, self.progress)
         start = time.perf_counter()
+        self.run_start = start
         self.speed = Speed(start, c.env_steps, c.updates)
         last_log = (c.env_steps, c.updates, start)
         # A solved run stays solved on resume (set train.solve_at=null to train on).
@@ -256,6 +307,9 @@ class Trainer:
                     self._evaluate(start)
                 if c.env_steps % t.log_every == 0:
                     last_log = self._log_metrics(last_log)
+                if self.checkpoint_due and self.episode_length == 0:  # at an episode end
+                    self.checkpoint()
+                    self.checkpoint_due = False
                 if self.deadline is not None and time.perf_counter() >= self.deadline:
                     self.stop_requested = True
                 if bar is not None and (c.env_steps % 25 == 0 or self.stop_requested):
@@ -266,6 +320,7 @@ class Trainer:
         finally:
             signal.signal(signal.SIGINT, previous)
             c.wall_s += time.perf_counter() - start
+            self.run_start = None
             c.nonfinite = self.agent.nonfinite
             self.checkpoint()
             if bar is not None:
@@ -279,8 +334,9 @@ class Trainer:
 
     def _reset(self) -> None:
         """Start a training episode: record its first step and reset the acting state."""
+        c = self.counters
         obs, info = self.env.reset(
-            seed=stream_seed(self.cfg.seed, TRAIN_EPISODE, self.counters.episodes)
+            seed=stream_seed(self.cfg.seed, TRAIN_EPISODE, c.episodes + c.cut)
         )
         self.obs = obs
         self.step = self._record(obs, self.zero_action, 0.0, True, False, False, info)
@@ -349,7 +405,7 @@ class Trainer:
         c.nonfinite = self.agent.nonfinite
         self.logger.accumulate(metrics)
         if c.updates % t.checkpoint_every == 0:
-            self.checkpoint()
+            self.checkpoint_due = True  # written at the next episode end
 
     def _log_episode(self, ret: float, length: int, terminated: bool) -> None:
         c = self.counters

@@ -92,8 +92,9 @@ class WorldModel(nn.Module):
         self.obs, self.cfg = obs, cfg
         embed = 0
         if obs.images:
-            if obs.images and next(iter(obs.images.values()))[0] != obs.image_size:
-                raise ValueError("images must be square")
+            height, width, _ = next(iter(obs.images.values()))
+            if height != width:
+                raise ValueError(f"images must be square, got {height} x {width}")
             self.cnn = ConvEncoder(obs.image_channels, obs.image_size, cfg.cnn_depth)
             embed += self.cnn.out_dim
         if obs.vectors:
@@ -201,6 +202,15 @@ class WorldModel(nn.Module):
         cont_target = 1.0 - batch["is_terminal"].float()
         cont_logits = self.cont_head(feat).squeeze(-1).float()
         losses["cont"] = F.binary_cross_entropy_with_logits(cont_logits, cont_target)
+        if self.cfg.prior_heads:
+            # Imagination reads reward and continue off prior states: train the heads (and,
+            # through them, the prior) on the prior features of the same steps too.
+            prior_feat = self.rssm.feature(prior)  # (B, T, F)
+            losses["reward_prior"] = self.twohot.nll(
+                self.reward_head(prior_feat), batch["reward"]
+            ).mean()
+            prior_cont = self.cont_head(prior_feat).squeeze(-1).float()
+            losses["cont_prior"] = F.binary_cross_entropy_with_logits(prior_cont, cont_target)
         metrics = {"kl": kl.mean(), "post_entropy": _entropy(post["logits"], self.cfg.unimix)}
         return losses, metrics, post
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 import torch
 
@@ -50,3 +51,74 @@ def test_imagination_compares_the_start_state_on_its_prior_logits():
     *_, logits = behavior.imagine(wm, start, torch.ones(1))
     assert torch.equal(logits[0], prior)  # (N, S, K) the start state's prior
     assert logits.shape[0] == behavior.horizon + 1
+
+
+def test_world_model_rejects_images_that_are_not_square():
+    from dreamer_lvs.world_model import ObsSpec, WorldModel
+
+    cfg = load_config([TINY]).model
+    with pytest.raises(ValueError, match="square, got 16 x 24"):
+        WorldModel(ObsSpec({"image": (16, 24, 3)}, {}), 4, cfg)
+    WorldModel(ObsSpec({"image": (16, 16, 3)}, {}), 4, cfg)  # square is fine
+
+
+def test_ta_time_channel_tells_every_step_of_a_horizon_over_255_apart():
+    from dreamer_lvs.envs import time_channel
+
+    horizon = 300  # Doom's
+    channels = [time_channel(64, 64, t / horizon) for t in range(horizon + 1)]
+    assert all(c.shape == (64, 64, 1) and c.dtype == np.uint8 for c in channels)
+    assert len({c.tobytes() for c in channels}) == horizon + 1  # no two steps alike
+    means = np.array([c.mean() for c in channels])
+    np.testing.assert_allclose(means, 255 * np.arange(horizon + 1) / horizon, atol=1 / 4096)
+    assert (np.diff(means) > 0).all()
+    # a constant channel has 256 levels: 45 of these 301 steps would share one
+    assert len({round(255 * t / horizon) for t in range(horizon + 1)}) == 256
+
+
+def test_a_killed_and_resumed_run_logs_and_counts_as_an_uninterrupted_one(tmp_path, monkeypatch):
+    import shutil
+
+    from dreamer_lvs.checkpoint import load_checkpoint
+    from dreamer_lvs.logger import read_jsonl
+    from dreamer_lvs.trainer import Trainer
+
+    sets = ["env.obs=vector", "train.method=lvs", "train.steps=400", "train.prefill=100"]
+    sets += ["train.eval_every=50", "train.eval_episodes=2", "train.checkpoint_every=40"]
+    sets += ["train.log_every=50", "record.every=0", "train.threads=1", "train.chunk=64"]
+    cfg = load_config([TINY], sets)
+    killed = tmp_path / "killed"
+    evaluate = Trainer._evaluate
+
+    def evaluate_and_snapshot(self, start):
+        evaluate(self, start)
+        if self.counters.evals == 6:  # a kill here: flushed logs past the last checkpoint
+            shutil.copytree(self.dir, killed)
+
+    monkeypatch.setattr(Trainer, "_evaluate", evaluate_and_snapshot)
+    whole = Trainer(cfg, tmp_path / "whole", progress=False)
+    whole.run()
+    monkeypatch.setattr(Trainer, "_evaluate", evaluate)
+    saved = load_checkpoint(killed / "checkpoint.pt")["counters"]
+    assert 0 < saved["env_steps"] < 300 and saved["episode_steps"] == 0  # at an episode end
+    assert read_jsonl(killed / "evals.jsonl")[-1]["env_step"] > saved["env_steps"]
+    resumed = Trainer(cfg, killed, resume=True, progress=False)
+    resumed.run()
+
+    timing = ("eval_s", "wall_s", "env_steps_per_s", "updates_per_s")
+    for name in ("episodes", "evals", "metrics"):
+        rows = [read_jsonl(d / f"{name}.jsonl") for d in (tmp_path / "whole", killed)]
+        rows = [[{k: v for k, v in r.items() if k not in timing} for r in x] for x in rows]
+        assert rows[0] == rows[1], name
+    a, b = (dataclasses_asdict(t.counters) for t in (whole, resumed))
+    assert a == b
+    wa, wb = whole.agent.state_dict(), resumed.agent.state_dict()
+    assert all(torch.equal(wa[k], wb[k]) for k in wa)
+
+
+def dataclasses_asdict(counters) -> dict:
+    import dataclasses
+
+    out = dataclasses.asdict(counters)
+    out.pop("wall_s")
+    return out

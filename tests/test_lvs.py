@@ -290,6 +290,16 @@ def test_replay_targets_loop_cut_by_the_window_end_and_timeouts():
     assert out["trained"] == [True, False, True]
 
 
+def test_replay_targets_never_take_a_terminal_step_as_a_revisit():
+    # A B A', where the terminal A' carries A's key (an imperfect key): the return of A's
+    # action is its own (+1 on arriving in A'), a last visit, not a revisit of A.
+    out = replay("ABA", [0, 0, 1], [False, False, True], [True, False, False], [9, 9, 9])
+    assert out["ret"] == [1, 1]
+    assert out["last_index"] == [0, 1]
+    assert out["rv"] == [0, 0]
+    assert out["lv_mask"] == [True, True] and out["lv"] == [1, 1]
+
+
 def test_behaviour_policy_mixes_the_actor_with_uniform_exploration():
     from dreamer_lvs.config import BehaviorConfig, LVSConfig, ModelConfig
     from dreamer_lvs.lvs import LVSBehavior

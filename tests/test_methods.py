@@ -92,8 +92,9 @@ def test_ta_appends_the_time_and_ends_at_the_horizon():
     seen = []
     for _ in range(4):
         obs, _, terminated, truncated, _ = env.step(1)
-        seen.append(int(obs[0, 0, 3]))
-    assert seen == [64, 128, 191, 255] and truncated and not terminated
+        seen.append(float(obs[..., 3].mean()))
+    np.testing.assert_allclose(seen, [63.75, 127.5, 191.25, 255.0], atol=1 / 256)
+    assert truncated and not terminated
     vec = make_env(load_config(overrides=["train.method=ta", "env.horizon=4"]))
     obs, _ = vec.reset(seed=0)
     assert obs.shape == (3,) and obs[-1] == 0.0

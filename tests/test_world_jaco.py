@@ -20,7 +20,7 @@ from gymnasium.utils.env_checker import check_env  # noqa: E402
 from gymnasium.wrappers import TimeLimit  # noqa: E402
 from helpers import rollout
 
-from worlds.jaco import BACK, FORWARD, LEFT, RIGHT, JacoGrasp, cell_xy, revisit_key  # noqa: E402
+from worlds.jaco import BACK, FORWARD, LEFT, MOVES, RIGHT, JacoGrasp, cell_xy, revisit_key  # noqa: E402
 
 HORIZON = 100
 INFO_KEYS = {"position", "revisit_key", "slipped", "collided", "grasped"}
@@ -343,4 +343,26 @@ def test_revisit_key_precision(vec_env):
         assert info["revisit_key"] == (round(x / 0.1), round(y / 0.1))
         keys.add(info["revisit_key"])
     assert len(keys) == len(free_cells(vec_env))  # one key per cell: 0.1 m apart
+    vec_env.reset(seed=0)
+
+
+def test_every_state_has_its_own_revisit_key(vec_env):
+    # Collision poses sit halfway into a wall cell, on the 0.1 m rounding boundary, and the
+    # grasp pose above the cube's cell: each end state keeps a key of its own.
+    states = [("at", *cell) for cell in free_cells(vec_env)]
+    for cell in free_cells(vec_env):
+        for action in range(4):
+            d_row, d_col = MOVES[action]
+            target = (cell[0] + d_row, cell[1] + d_col)
+            if vec_env.char(target) == "#":
+                states.append(("hit", *cell, action))
+            elif vec_env.char(target) == "C":
+                states.append(("grasp", *target))
+    states = list(dict.fromkeys(states))
+    assert sum(s[0] == "hit" for s in states) >= 3 and any(s[0] == "grasp" for s in states)
+    keys = []
+    for state in states:
+        vec_env.state = state
+        keys.append(vec_env._info(slipped=False)["revisit_key"])
+    assert len(set(keys)) == len(states)
     vec_env.reset(seed=0)

@@ -273,7 +273,9 @@ def test_revisit_key_precision(make):
     for step in trace:
         info = step[-1]
         x, y, heading = info["position"]
-        assert info["revisit_key"] == (round(x / 0.1), round(y / 0.1), round(heading / 10) % 36)
+        pose = (round(x / 0.1), round(y / 0.1), round(heading / 10) % 36)
+        assert info["revisit_key"][:3] == pose
+        assert bin(info["revisit_key"][3]).count("1") == info["cells_covered"]
         assert 0.0 <= heading < 360.0 and heading % 45 == 0
         assert abs(x) <= LIMIT + 1e-9 and abs(y) <= LIMIT + 1e-9
         assert info["cell"] == cell_of(x, y)
@@ -286,7 +288,8 @@ def test_returning_to_a_pose_reproduces_its_key(make):
     here = info
     for _ in range(8):
         *_, info = env.step(TURN_LEFT)
-    assert info["position"] == here["position"] and info["revisit_key"] == here["revisit_key"]
+    assert info["position"] == here["position"]
+    assert info["revisit_key"][:3] == here["revisit_key"][:3]
     *_, ahead = env.step(FORWARD)
     x0, y0, _ = here["position"]
     x1, y1, _ = ahead["position"]
@@ -298,3 +301,22 @@ def test_returning_to_a_pose_reproduces_its_key(make):
     *_, back = env.step(FORWARD)
     assert back["position"][:2] == here["position"][:2]  # bit for bit: lattice poses
     assert back["revisit_key"][:2] == here["revisit_key"][:2]
+
+
+def test_the_same_pose_with_more_cells_covered_is_another_state(make):
+    env = make(obs="vector")
+    _, start = env.reset(seed=8)
+    _, here = turn_to(env, 45.0, start)  # diagonal, into the room
+    *_, here = env.step(TURN_LEFT)
+    *_, here = env.step(TURN_RIGHT)  # the start cell is covered now
+    forward = 0
+    info = here
+    while info["cells_covered"] == here["cells_covered"]:  # drive into the next cell
+        *_, info = env.step(FORWARD)
+        forward += 1
+        assert info["collisions"] == 0 and forward < 20
+    for action in [TURN_LEFT] * 4 + [FORWARD] * forward + [TURN_LEFT] * 4:  # and back
+        *_, info = env.step(action)
+    assert info["position"] == here["position"]
+    assert info["revisit_key"][:3] == here["revisit_key"][:3]
+    assert info["revisit_key"] != here["revisit_key"]  # one more cell covered

@@ -309,7 +309,8 @@ class JacoGrasp(gym.Env):
 
     ## Info
     ``position`` the grip site's ``(x, y, z)`` in metres (floats); ``revisit_key``
-    ``(round(x / 0.1), round(y / 0.1))``, the paper's precision of 0.1 m; ``slipped``
+    ``(round(x / 0.1), round(y / 0.1))``, the paper's precision of 0.1 m, over a cell, and
+    the state ``("hit", row, col, action)`` or ``("grasp", row, col)`` at an end; ``slipped``
     whether this step's action was replaced by a random one; ``collided`` whether the hand
     hit the wall; ``grasped`` whether the cube is in the hand.
 
@@ -412,11 +413,21 @@ class JacoGrasp(gym.Env):
             return FORWARD
         return RIGHT if col < self.goal[1] else LEFT
 
+    def state_key(self) -> tuple:
+        """The revisit key of the current state: the paper's ``revisit_key`` of the grip
+        position (0.1 m) for the hand over a cell; the state itself for a collision or a
+        grasp, whose poses lie between cells or above one and would otherwise share a
+        cell's key."""
+        if self.state[0] == "at":
+            x, y, _ = self.pose(self.state).grip
+            return revisit_key(float(x), float(y))
+        return self.state
+
     def _info(self, slipped: bool) -> dict:
         x, y, z = (float(v) for v in self.pose(self.state).grip)
         return {
             "position": (x, y, z),
-            "revisit_key": revisit_key(x, y),
+            "revisit_key": self.state_key(),
             "slipped": slipped,
             "collided": self.state[0] == "hit",
             "grasped": self.state[0] == "grasp",

@@ -75,9 +75,11 @@ def cell_bounds(cell: int) -> tuple[float, float, float, float]:
     return x0, x0 + CELL_W, y0, y0 + CELL_H
 
 
-def revisit_key(x: float, y: float, heading: float) -> tuple[int, int, int]:
-    """The paper's revisit precision: position at 0.1 m, heading at 10 degrees."""
-    return round(x / 0.1), round(y / 0.1), round(heading / 10.0) % 36
+def revisit_key(x: float, y: float, heading: float, covered: int = 0) -> tuple[int, int, int, int]:
+    """The state's revisit key: position at 0.1 m and heading at 10 degrees (the paper's
+    precision), with ``covered``, the bit mask of the cells covered so far (cell i is bit
+    i), because the same pose with more cells covered is another state."""
+    return round(x / 0.1), round(y / 0.1), round(heading / 10.0) % 36, int(covered)
 
 
 def scene_xml(image_size: int) -> str:
@@ -228,8 +230,9 @@ class YoubotCover(gym.Env):
 
     ## Info
     ``position`` ``(x, y, heading)`` floats, metres and degrees in ``[0, 360)``;
-    ``revisit_key`` ``(round(x / 0.1), round(y / 0.1), round(heading / 10) % 36)``, the
-    paper's precision (0.1 m, 10 degrees); ``cell`` the index of the cell under the base;
+    ``revisit_key`` ``(round(x / 0.1), round(y / 0.1), round(heading / 10) % 36, mask)``,
+    the paper's precision (0.1 m, 10 degrees) and the bit mask of the covered cells (cell i
+    is bit i; like Gathering's item flags); ``cell`` the index of the cell under the base;
     ``cells_covered`` (int); ``collisions`` blocked moves so far this episode (int).
 
     ## Arguments
@@ -367,11 +370,16 @@ class YoubotCover(gym.Env):
         obs[..., 3] = round(255 * count / NUM_CELLS)
         return obs
 
+    @property
+    def covered_mask(self) -> int:
+        """The covered cells as a bit mask (cell i is bit i)."""
+        return sum(1 << i for i, done in enumerate(self.covered) if done)
+
     def _info(self) -> dict:
         x, y, heading = self.pose
         return {
             "position": (x, y, heading),
-            "revisit_key": revisit_key(x, y, heading),
+            "revisit_key": revisit_key(x, y, heading, self.covered_mask),
             "cell": cell_of(x, y),
             "cells_covered": int(self.covered.sum()),
             "collisions": self.collisions,
