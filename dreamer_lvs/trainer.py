@@ -36,7 +36,7 @@ from dreamer_lvs.evaluation import evaluate, run_episodes
 from dreamer_lvs.io import atomic_write_json, atomic_write_text
 from dreamer_lvs.logger import RunLogger, read_jsonl
 from dreamer_lvs.replay import Replay
-from dreamer_lvs.revisit import key_id
+from dreamer_lvs.revisit import LATENT_MODES, key_id
 from dreamer_lvs.seeding import (
     CONFIRMATION,
     EVALUATION,
@@ -91,6 +91,14 @@ def world_max_return(name: str) -> float | None:
 
 
 LOGS = ("metrics", "episodes", "evals")
+RECALL_WARNING = 0.5  # evaluations warn when the latent detector's recall falls below
+
+
+def warn(message: str) -> None:
+    """One warning line on stderr (above a progress bar, if one is shown)."""
+    from tqdm import tqdm
+
+    tqdm.write(f"dreamer-lvs: warning: {message}", file=sys.stderr)
 
 
 def truncate_logs(run_dir: Path, env_steps: int) -> int:
@@ -156,6 +164,7 @@ class Trainer:
         self.eval_env = make_env(cfg)
         self.spec = ObsSpec.from_space(self.env.observation_space)
         self.record_keys = cfg.train.method == "lvs" and cfg.lvs.revisit == "oracle"
+        self.lvs_latent = cfg.train.method == "lvs" and cfg.lvs.revisit in LATENT_MODES
         self.agent = build_agent(cfg, self.env, self.device)
         if (warning := bf16_warning(self.agent)) is not None:
             print(f"dreamer-lvs: warning: {warning}", file=sys.stderr)
@@ -447,6 +456,14 @@ class Trainer:
         for key in (*keys, "revisit_precision", "revisit_recall"):
             record[key] = result[key]
         record["revisit_pairs"] = result["revisit_pairs"]
+        recall = record["revisit_recall"]
+        if self.lvs_latent and recall is not None and recall < RECALL_WARNING:
+            # A detector that misses most revisits silently turns LVS into revisit=off.
+            warn(
+                f"revisit recall {recall:.2f} < {RECALL_WARNING} at env step {c.env_steps}: "
+                f"lvs.revisit={self.cfg.lvs.revisit} lvs.threshold={self.cfg.lvs.threshold} "
+                "misses most revisits (see the world preset's detector setting)"
+            )
         values = result["start_values"] or {}
         for key, value in values.items():  # v (dreamer, ta) or q_rv / q_lv per action (lvs)
             record[f"start_{key}"] = value

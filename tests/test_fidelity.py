@@ -122,3 +122,23 @@ def dataclasses_asdict(counters) -> dict:
     out = dataclasses.asdict(counters)
     out.pop("wall_s")
     return out
+
+
+@pytest.mark.parametrize("recall, warned", [(0.2, True), (0.8, False), (None, False)])
+def test_evaluations_warn_when_the_detector_misses_most_revisits(
+    tmp_path, monkeypatch, capsys, recall, warned
+):
+    import dreamer_lvs.trainer as trainer
+
+    real = trainer.evaluate
+
+    def evaluate(*args, **kwargs):
+        return {**real(*args, **kwargs), "revisit_recall": recall}
+
+    monkeypatch.setattr(trainer, "evaluate", evaluate)
+    sets = ["env.obs=vector", "train.method=lvs", "train.steps=60", "train.prefill=40"]
+    sets += ["train.eval_every=30", "train.eval_episodes=1", "record.every=0"]
+    trainer.Trainer(load_config([TINY], sets), tmp_path, progress=False).run()
+    err = capsys.readouterr().err
+    assert ("revisit recall 0.20 < 0.5 at env step 30" in err) is warned
+    assert ("warning" in err) is warned
