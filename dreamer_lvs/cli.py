@@ -9,6 +9,7 @@ import argparse
 import json
 import multiprocessing as mp
 import os
+import shutil
 import sys
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
@@ -16,20 +17,20 @@ from pathlib import Path
 import numpy as np
 
 import worlds
-from dreamer_lvs import tabular
+from dreamer_lvs import runs, tabular
 from dreamer_lvs.checkpoint import CheckpointError
 from dreamer_lvs.config import (
     METHODS,
     Config,
     ConfigError,
-    default_presets,
     describe,
     load_config,
+    resolve_config,
     save_config,
     train_presets,
 )
 from dreamer_lvs.envs import make_env
-from dreamer_lvs.io import atomic_write_bytes, atomic_write_json, atomic_write_text, make_run_dir
+from dreamer_lvs.io import atomic_write_json, make_run_dir
 
 
 class UsageError(ValueError):
@@ -78,26 +79,15 @@ def split_list(values: list[str]) -> list[str]:
     return [v for item in values for v in item.split(",") if v]
 
 
-def resolve_config(world: str, config_files: list[str], overrides: list[str]) -> Config:
-    """Presets (defaults, world, then the user's files), then ``--set`` overrides."""
-    name = worlds.spec(world).short
-    for override in overrides:
-        key, _, value = override.partition("=")
-        if key.strip() == "env.name" and value.strip() not in (name, worlds.spec(world).id):
-            raise UsageError(f"use --env to choose the world, not --set {override}")
-    presets = [*default_presets(name), *config_files]
-    return load_config(presets, [*overrides, f"env.name={name}"])
-
-
 # -- envs --------------------------------------------------------------------------------
 def cmd_envs_check(args: argparse.Namespace) -> int:
-    from benchmarks import world_bench
+    from dreamer_lvs import bench
 
     names = split_list(args.env) if args.env else [w.short for w in worlds.WORLDS]
     for name in names:
         worlds.spec(name)  # unknown names fail before any work
     frames = Path(args.frames)
-    rows = world_bench.check(names, frames, seeds=args.seeds, steps=args.speed_steps)
+    rows = bench.check(names, frames, seeds=args.seeds, steps=args.speed_steps)
     if args.json:
         print(json.dumps(rows, indent=2))
         return 0
@@ -175,8 +165,8 @@ def cmd_tabular(args: argparse.Namespace) -> int:
     run_dir = make_run_dir(cfg.logdir, cfg.env.name, "tabular-" + "-".join(methods), seeds[0])
     save_config(cfg, run_dir / "config.yaml")
     results = _run_parallel(jobs, args.jobs or os.cpu_count() or 1, quiet=args.json)
-    _write_evals(run_dir, cfg, results)
-    _write_policies(run_dir, cfg, results)
+    runs.write_tabular_evals(run_dir, cfg, results)
+    runs.write_tabular_policies(run_dir, cfg, results)
     table = []
     for gamma in gammas:
         for method in methods:
@@ -214,43 +204,6 @@ def _run_parallel(jobs: list, workers: int, quiet: bool) -> list[tabular.SeedRes
         results = [f.result() for f in futures]
     bar.close()
     return results
-
-
-def _write_evals(run_dir: Path, cfg: Config, results: list[tabular.SeedResult]) -> None:
-    """``evals.jsonl``: one line per evaluation, with the mean training return since the
-    previous one (the learning curves)."""
-    every = cfg.tabular.eval_every
-    lines = []
-    for r in results:
-        for e in r.evals:
-            window = r.train_returns[max(0, e["episode"] - every) : e["episode"]]
-            lines.append(
-                json.dumps(
-                    {
-                        "method": r.method,
-                        "gamma": r.gamma,
-                        "seed": r.seed,
-                        **e,
-                        "train_return": float(np.mean(window)),
-                    }
-                )
-            )
-    atomic_write_text(run_dir / "evals.jsonl", "\n".join(lines) + "\n")
-
-
-def _write_policies(run_dir: Path, cfg: Config, results: list[tabular.SeedResult]) -> None:
-    """``policies/{method}__g{gamma}__s{seed}.png``: each final greedy policy, traps ringed."""
-    import cv2
-
-    env = tabular.make_env(cfg)
-    for r in results:
-        img = cv2.cvtColor(tabular.policy_png(env, r), cv2.COLOR_RGB2BGR)
-        ok, data = cv2.imencode(".png", img)
-        if ok:
-            atomic_write_bytes(
-                run_dir / "policies" / f"{r.method}__g{r.gamma:g}__s{r.seed}.png", data.tobytes()
-            )
-    env.close()
 
 
 def print_table(table: list[dict], cfg: Config) -> None:
@@ -317,7 +270,7 @@ def cmd_train(args: argparse.Namespace) -> int:
         method = args.method or "lvs"
         if method not in METHODS:
             raise UsageError(f"unknown method '{method}' (known: {', '.join(METHODS)})")
-        presets = [*train_presets(world, args.size, method), *args.config]
+        presets = [*train_presets(world, args.size), *args.config]
         for override in args.set:
             if override.partition("=")[0].strip() in ("env.name", "train.method"):
                 raise UsageError(f"use --env / --method instead of --set {override}")
@@ -341,7 +294,14 @@ def cmd_train(args: argparse.Namespace) -> int:
         ]
         cfg = load_config(presets, overrides)
         run_dir = make_run_dir(cfg.logdir, world, method, cfg.seed)
-    trainer = Trainer(cfg, run_dir, resume=args.resume is not None, progress=not args.quiet)
+    try:
+        trainer = Trainer(cfg, run_dir, resume=args.resume is not None, progress=not args.quiet)
+    except BaseException:
+        # Bad input found while starting (a layout the world rejects, a missing CUDA
+        # device): a fresh run leaves no folder behind.
+        if args.resume is None:
+            shutil.rmtree(run_dir, ignore_errors=True)
+        raise
     save_config(cfg, run_dir / "config.yaml")
     _print_parameters(trainer.agent, file=sys.stderr)
     results = trainer.run()
@@ -466,7 +426,7 @@ def cmd_to_result(args: argparse.Namespace) -> int:
         if key in ("env.name", "train.method", "seed"):
             raise UsageError(f"use --env / --method / --first-seed instead of --set {override}")
     overrides = ["env.obs=pixels", *args.set]
-    load_config(train_presets(world, None, method), overrides)  # bad overrides fail here
+    load_config(train_presets(world), overrides)  # bad overrides fail here
     jobs = [
         to_result.Job(world, method, seed, threshold, args.limit, tuple(args.set), args.logdir)
         for seed in range(args.first_seed, args.first_seed + args.seeds)
@@ -498,12 +458,11 @@ def cmd_to_result(args: argparse.Namespace) -> int:
 def cmd_bench(args: argparse.Namespace) -> int:
     if args.to_result:
         return cmd_to_result(args)
-    if args.worlds:
-        from benchmarks import world_bench
+    from dreamer_lvs import bench
 
+    if args.worlds:
         rows = [
-            {"env": w.short, "steps_per_s": world_bench.step_render_speed(w.short)}
-            for w in worlds.WORLDS
+            {"env": w.short, "steps_per_s": bench.step_render_speed(w.short)} for w in worlds.WORLDS
         ]
         if args.json:
             print(json.dumps(rows))
@@ -511,13 +470,11 @@ def cmd_bench(args: argparse.Namespace) -> int:
             for row in rows:
                 print(f"{row['env']:<10} step + render 64x64: {row['steps_per_s']:.0f} steps/s")
         return 0
-    from benchmarks import dreamer_bench
-
     sizes = split_list(args.size)
     for size in sizes:
-        train_presets("cliff", size, "dreamer")  # unknown sizes fail here
-    load_config(train_presets("cliff", sizes[0], "dreamer"), args.set)  # bad overrides too
-    rows = dreamer_bench.run(sizes, args.device, args.set, args.updates, args.threads)
+        train_presets("cliff", size)  # unknown sizes fail here
+    load_config(train_presets("cliff", sizes[0]), args.set)  # bad overrides too
+    rows = bench.run(sizes, args.device, args.set, args.updates, args.threads)
     if args.json:
         keys = (
             "size",

@@ -38,11 +38,13 @@ from dreamer_lvs.config import (
     Config,
     config_to_dict,
     load_config,
+    resolve_config,
     save_config,
     train_presets,
     unread_keys,
 )
 from dreamer_lvs.io import atomic_write_json
+from dreamer_lvs.runs import read_results, read_status, write_tabular_evals, write_tabular_policies
 
 FAMILIES = ("dreamer", "tabular")
 STATES = ("queued", "running", "done", "interrupted", "failed")
@@ -124,8 +126,6 @@ def build_jobs(plan: Plan, out: str | Path) -> list[Job]:
     All configs are resolved here, before any run starts, so a bad world, method, preset
     or ``--set`` fails at once (``ValueError`` / ``ConfigError``, one line).
     """
-    from dreamer_lvs.cli import resolve_config
-
     family = "tabular" if plan.tabular else "dreamer"
     known = tabular.METHODS if plan.tabular else METHODS
     methods = list(dict.fromkeys(plan.methods or known))
@@ -150,7 +150,7 @@ def build_jobs(plan: Plan, out: str | Path) -> list[Job]:
                 tabular.make_env(cfg0).close()  # a bad layout fails before any worker starts
                 gammas = plan.gammas or [1.0]
             else:
-                presets = [*train_presets(env, plan.size, method), *plan.config_files]
+                presets = [*train_presets(env, plan.size), *plan.config_files]
                 # Defaults first, then --set, then the explicit flags (as for train).
                 base = [*([] if plan.obs else ["env.obs=pixels"]), f"train.threads={plan.threads}"]
                 base += [*plan.overrides, f"env.name={env}", f"train.method={method}"]
@@ -176,29 +176,12 @@ def build_jobs(plan: Plan, out: str | Path) -> list[Job]:
 # ------------------------------------------------------------------- run state
 
 
-def read_status(run_dir: str | Path) -> dict[str, Any]:
-    """``run.json`` of a run folder ({} when there is none or it is unreadable)."""
-    try:
-        data = json.loads((Path(run_dir) / "run.json").read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return {}
-    return data if isinstance(data, dict) else {}
-
-
 def write_status(job: Job, state: str, **fields: Any) -> None:
     """Set the state of ``job`` in its ``run.json`` (merged with what is there)."""
     assert state in STATES, state
     data = {**read_status(job.run_dir), **job.identity(), **fields, "state": state}
     data["updated"] = time.time()
     atomic_write_json(job.run_dir / "run.json", data)
-
-
-def read_results(run_dir: str | Path) -> dict[str, Any] | None:
-    try:
-        data = json.loads((Path(run_dir) / "results.json").read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return None
-    return data if isinstance(data, dict) else None
 
 
 FREE_KEYS = ("logdir", "train.steps", "train.threads", "train.device", "train.compile")
@@ -307,13 +290,11 @@ def _run_dreamer(job: Job) -> tuple[float | None, bool]:
 
 def _run_tabular(job: Job) -> float:
     # The tabular command's own writers: the same evals.jsonl and policy pictures.
-    from dreamer_lvs.cli import _write_evals, _write_policies
-
     _clear(job.run_dir)
     result = tabular.run_seed(job.cfg, job.method, job.gamma, job.seed)
     save_config(job.cfg, job.run_dir / "config.yaml")
-    _write_evals(job.run_dir, job.cfg, [result])
-    _write_policies(job.run_dir, job.cfg, [result])
+    write_tabular_evals(job.run_dir, job.cfg, [result])
+    write_tabular_policies(job.run_dir, job.cfg, [result])
     record = dataclasses.asdict(result)
     record.pop("train_returns")  # the per-evaluation means are in evals.jsonl
     atomic_write_json(job.run_dir / "results.json", {"env": job.env, **record, "completed": True})
@@ -723,17 +704,3 @@ def _record(out: Path, jobs: list[Job], backend: str, options: dict[str, Any], s
         }
     )
     atomic_write_json(path, {"jobs": list(known.values()), "calls": calls})
-
-
-def expected_runs(out: str | Path) -> list[dict[str, Any]]:
-    """The job identities ``compare`` has queued into ``out`` (from ``compare.json``)."""
-    try:
-        data = json.loads((Path(out) / "compare.json").read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return []
-    return [r for r in data.get("jobs", []) if isinstance(r, dict) and "name" in r]
-
-
-def discover_runs(out: str | Path) -> list[Path]:
-    """Every run folder (one holding ``run.json``) under ``out``."""
-    return sorted(p.parent for p in Path(out).glob("*/*/gamma*/seed*/run.json"))

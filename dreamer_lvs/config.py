@@ -36,6 +36,7 @@ from typing import Any, Literal, Union, get_args, get_origin, get_type_hints
 
 import yaml
 
+import worlds
 from dreamer_lvs.io import atomic_write_text
 
 CONFIG_DIR = Path(__file__).resolve().parent.parent / "configs"
@@ -743,11 +744,11 @@ def default_presets(world: str) -> list[Path]:
     return found + ([world_preset] if world_preset else [])
 
 
-def train_presets(world: str, size: str | None = None, method: str | None = None) -> list[Path]:
+def train_presets(world: str, size: str | None = None) -> list[Path]:
     """The presets of a Dreamer-family run, in merge order: defaults, the world's preset
     (which sizes the run for that world), then a size preset if one is named (``tiny`` for
     tests, ``xs`` for like-for-like speed, ...: it wins over the world's dimensions and
-    step counts), then a method preset if one exists.
+    step counts). The method is chosen by ``train.method``, not by a preset.
 
     Raises:
         ConfigError: an unknown size, naming the known ones.
@@ -759,5 +760,20 @@ def train_presets(world: str, size: str | None = None, method: str | None = None
             known = sorted(p.stem for p in (CONFIG_DIR / "size").glob("*.yaml"))
             raise ConfigError(f"unknown size '{size}' (known: {', '.join(known)})")
         presets.append(size_preset)
-    method_preset = preset_path("method", method) if method else None
-    return [*presets, *([method_preset] if method_preset else [])]
+    return presets
+
+
+def resolve_config(world: str, config_files: Sequence[str], overrides: Sequence[str]) -> Config:
+    """A tabular or comparison run's config: presets (defaults, world, then the user's
+    files), then ``--set`` overrides, with ``env.name`` set to the world's short name.
+
+    Raises:
+        ValueError: an unknown world.
+        ConfigError: ``env.name`` set to another world, or any invalid key or value.
+    """
+    name = worlds.spec(world).short
+    for override in overrides:
+        key, _, value = override.partition("=")
+        if key.strip() == "env.name" and value.strip() not in (name, worlds.spec(world).id):
+            raise ConfigError(f"use --env to choose the world, not --set {override}")
+    return load_config([*default_presets(name), *config_files], [*overrides, f"env.name={name}"])

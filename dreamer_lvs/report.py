@@ -24,10 +24,10 @@ import numpy as np
 
 import worlds
 from dreamer_lvs import tabular
-from dreamer_lvs.compare import discover_runs, expected_runs, read_results, read_status
 from dreamer_lvs.config import METHODS, ConfigError, load_config
 from dreamer_lvs.io import atomic_write_bytes, atomic_write_json, atomic_write_text
 from dreamer_lvs.logger import read_jsonl
+from dreamer_lvs.runs import discover_runs, expected_runs, read_results, read_status
 
 PAPER_SOURCE = (
     "Gao et al., Table IV: mean +- std of the return over the last 100 episodes, 10 seeds, "

@@ -96,7 +96,7 @@ def train_seed(job: Job, started: float) -> dict[str, Any]:
     from dreamer_lvs.trainer import Trainer
 
     cfg = load_config(
-        train_presets(job.env, None, job.method),
+        train_presets(job.env),
         [
             "env.obs=pixels",
             f"train.eval_episodes={EVAL_EPISODES}",

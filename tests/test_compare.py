@@ -15,7 +15,7 @@ import pytest
 
 from dreamer_lvs import cli, compare, report, tabular
 from dreamer_lvs.checkpoint import load_checkpoint
-from dreamer_lvs.config import load_config, save_config
+from dreamer_lvs.config import load_config, resolve_config, save_config
 from dreamer_lvs.io import atomic_write_json
 from dreamer_lvs.logger import read_jsonl
 
@@ -444,7 +444,7 @@ def test_tabular_compare_reuses_the_tabular_runs(run_cli, tmp_path):
     assert code == 0, err
     assert "| cliff | tabular mc | 1 | 2/2 |" in stdout
     data = json.loads((out / "report.json").read_text())
-    cfg = cli.resolve_config("cliff", [], ["tabular.eval_every=20", "tabular.episodes=60"])
+    cfg = resolve_config("cliff", [], ["tabular.eval_every=20", "tabular.episodes=60"])
     for row in data["table"]:
         seeds = [tabular.run_seed(cfg, row["method"], row["gamma"], s) for s in (0, 1)]
         expected = tabular.aggregate("cliff", seeds)

@@ -28,7 +28,7 @@ METHODS = [
 
 def trainer_on(tmp_path, device: str, precision: str, method: str, extra: list[str]) -> Trainer:
     sets = [*TINY, f"train.device={device}", f"train.precision={precision}", *extra]
-    cfg = load_config(train_presets("cliff", "tiny", method), [*sets, f"train.method={method}"])
+    cfg = load_config(train_presets("cliff", "tiny"), [*sets, f"train.method={method}"])
     return Trainer(cfg, tmp_path, progress=False)
 
 

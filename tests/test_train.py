@@ -254,7 +254,7 @@ def test_non_finite_loss_skips_the_update_and_is_counted():
     from dreamer_lvs.config import load_config, train_presets
     from dreamer_lvs.trainer import build_agent
 
-    cfg = load_config(train_presets("cliff", "tiny", "dreamer"), ["env.name=cliff"])
+    cfg = load_config(train_presets("cliff", "tiny"), ["env.name=cliff"])
     torch.manual_seed(0)
     env = worlds.make("cliff")
     agent = build_agent(cfg, env, torch.device("cpu"))
