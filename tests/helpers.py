@@ -1,5 +1,10 @@
 """Helpers shared by the tests."""
 
+import importlib.util
+from pathlib import Path
+
+SCRIPTS = Path(__file__).resolve().parent.parent / "scripts"
+
 # Training flags of a run that finishes in seconds (tiny model, 16 px, early evaluations).
 TINY = [
     "--size",
@@ -27,3 +32,11 @@ def rollout(env, actions, seed):
             obs, info = env.reset()
             trace.append((obs.copy(), info))
     return trace
+
+
+def load_script(name: str):
+    """The module of ``scripts/{name}.py`` (scripts are not an installed package)."""
+    spec = importlib.util.spec_from_file_location(name, SCRIPTS / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
+from helpers import load_script
 from test_train import TINY, _home  # noqa: F401 (autouse fixture)
 from test_train import train as train_run
 
@@ -249,13 +250,13 @@ def test_oracle_run_stores_revisit_keys_in_replay(run_cli, tmp_path):
 
 
 def test_revisit_detector_benchmark_scores_every_setting(run_cli, tmp_path):
-    from benchmarks.revisit_detector import SETTINGS, score
+    detector = load_script("revisit_detector")
 
     run_dir = train(
         run_cli, tmp_path / "logs", "--method", "lvs", "--obs", "pixels", "--steps", "60"
     )
-    rows = score(run_dir, sampled=1, greedy=1)
-    assert [(r["mode"], r["threshold"]) for r in rows] == SETTINGS
+    rows = detector.score(run_dir, sampled=1, greedy=1)
+    assert [(r["mode"], r["threshold"]) for r in rows] == detector.SETTINGS
     for r in rows:
         assert r["true_pairs"] >= 0 and r["predicted_pairs"] >= 0
         for key in ("precision", "recall"):

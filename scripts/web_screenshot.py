@@ -3,9 +3,9 @@
 Drives Debian's ``chromium`` through ``chromedriver``'s plain HTTP WebDriver API (no
 selenium), waits in real time until ``ready(picture)`` holds (software WebGL needs
 20-30 s to start on 2 cores), and saves a PNG. Used by ``tests/test_recording.py`` and for
-the README's screenshot::
+the screenshots in docs/recordings.md::
 
-    python -m benchmarks.web_screenshot OUT.png RUN_DIR [RUN_DIR ...] [--episode K] [--wait S]
+    python scripts/web_screenshot.py OUT.png RUN_DIR [RUN_DIR ...] [--episode K] [--wait S]
 """
 
 from __future__ import annotations

@@ -1,10 +1,15 @@
-"""Speed benchmark of the Dreamer update and the full training loop, per size preset.
+"""Benchmarks behind ``dreamer-lvs bench`` and ``dreamer-lvs envs --check``.
 
-For each size, in a fresh process (so peak memory is its own): a short real training run
-(random prefill, then the actor with ``train_ratio`` updates per step) on a pixel world;
-the median time of one gradient update, the environment steps per second of the loop after
-prefill, the peak resident memory, the FLOPs of one update (``torch.utils.flop_counter``)
-and the fraction of this machine's matrix-product peak they achieve in the precision used.
+- The Dreamer update and loop, per size preset (:func:`run`): for each size, in a fresh
+  process (so peak memory is its own), a short real training run (random prefill, then the
+  actor with ``train_ratio`` updates per step) on a pixel world; the median time of one
+  gradient update, the environment steps per second of the loop after prefill, the peak
+  resident memory, the FLOPs of one update (``torch.utils.flop_counter``) and the fraction
+  of this machine's matrix-product peak they achieve in the precision used.
+- The worlds (:func:`check`, :func:`step_render_speed`): every world exposes
+  ``scripted_action()`` on its unwrapped env, a privileged policy (the exact optimal policy
+  for grid worlds, waypoint or tour policies for the simulator worlds); its return over
+  seeds and the speed of step + render at 64 x 64 pixels.
 """
 
 from __future__ import annotations
@@ -18,8 +23,16 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
+import cv2
+import numpy as np
 import torch
 from torch.utils.flop_counter import FlopCounterMode
+
+import worlds
+from dreamer_lvs.config import load_config, train_presets
+from dreamer_lvs.trainer import Trainer, to_tensors
+
+# ------------------------------------------------------------ the Dreamer update
 
 
 def matmul_peak(dtype: torch.dtype, device: torch.device, size: int = 2048, seconds=1.0) -> float:
@@ -45,15 +58,12 @@ def bench_size(
     size: str, device: str, overrides: list[str], updates: int, env: str = "cliff"
 ) -> dict[str, Any]:
     """Benchmark one size preset in this process; see the module docstring."""
-    from dreamer_lvs.config import load_config, train_presets
-    from dreamer_lvs.trainer import Trainer, to_tensors
-
-    base = load_config(train_presets(env, size, "dreamer"), [f"env.name={env}"])
+    base = load_config(train_presets(env, size), [f"env.name={env}"])
     per_step = base.train.train_ratio / (base.train.batch * base.train.length)
     prefill = max(base.train.length + 8, 128)
     steps = prefill + max(1, round(updates / per_step))
     cfg = load_config(
-        train_presets(env, size, "dreamer"),
+        train_presets(env, size),
         [
             f"env.name={env}",
             "env.obs=pixels",
@@ -136,3 +146,78 @@ def run(
             job = (size, device, overrides, updates, "cliff", threads)
             out.append(pool.submit(_worker, job).result())
     return out
+
+
+# ------------------------------------------------------------------ the worlds
+
+
+def scripted_returns(name: str, seeds: int = 10, obs: str = "vector") -> list[float]:
+    """Return of the scripted policy on seeds ``0 .. seeds-1``."""
+    env = worlds.make(name, obs=obs)
+    out = []
+    try:
+        for seed in range(seeds):
+            env.reset(seed=seed)
+            total = 0.0
+            while True:
+                _, reward, terminated, truncated, _ = env.step(env.unwrapped.scripted_action())
+                total += float(reward)
+                if terminated or truncated:
+                    break
+            out.append(total)
+    finally:
+        env.close()
+    return out
+
+
+def step_render_speed(name: str, steps: int = 2000, image_size: int = 64) -> float:
+    """Steps per second of ``step`` + ``render`` with pixel observations (scripted policy,
+    resets included)."""
+    env = worlds.make(name, obs="pixels", image_size=image_size)
+    try:
+        env.reset(seed=0)
+        episode = 0
+        start = time.perf_counter()
+        for _ in range(steps):
+            _, _, terminated, truncated, _ = env.step(env.unwrapped.scripted_action())
+            env.render()
+            if terminated or truncated:
+                episode += 1
+                env.reset(seed=episode)
+        return steps / (time.perf_counter() - start)
+    finally:
+        env.close()
+
+
+def save_frame(name: str, path: Path, image_size: int = 64) -> Path:
+    """The first pixel observation of seed 0, upscaled 4x, as a PNG."""
+    env = worlds.make(name, obs="pixels", image_size=image_size)
+    try:
+        obs, _ = env.reset(seed=0)
+    finally:
+        env.close()
+    rgb = np.asarray(obs)[..., :3]
+    big = cv2.resize(rgb, (4 * rgb.shape[1], 4 * rgb.shape[0]), interpolation=cv2.INTER_NEAREST)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    cv2.imwrite(str(path), big[..., ::-1])
+    return path
+
+
+def check(names: list[str], frames_dir: Path, seeds: int = 10, steps: int = 2000) -> list[dict]:
+    """One record per world: scripted return (mean over seeds), max return, speed, frame."""
+    rows: list[dict[str, Any]] = []
+    for name in names:
+        spec = worlds.spec(name)
+        returns = scripted_returns(name, seeds)
+        rows.append(
+            {
+                "env": spec.short,
+                "scripted_return": float(np.mean(returns)),
+                "scripted_solved": int(sum(r >= spec.max_return - 1e-6 for r in returns)),
+                "seeds": seeds,
+                "max_return": spec.max_return,
+                "steps_per_s": step_render_speed(name, steps),
+                "frame": str(save_frame(name, frames_dir / f"{spec.short}.png")),
+            }
+        )
+    return rows

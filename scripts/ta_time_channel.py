@@ -1,6 +1,6 @@
 """Why ``ta``'s latent revisit recall is low: the time channel, checked on a run's checkpoint.
 
-``python -m benchmarks.ta_time_channel RUN_DIR [EPISODES]`` runs greedy episodes of a ``ta``
+``python scripts/ta_time_channel.py RUN_DIR [EPISODES]`` runs greedy episodes of a ``ta``
 run (its ``config.yaml`` and ``checkpoint.pt``) and scores the latent detector against the
 world's oracle key (the cell, without the time), binned by the step gap of each true revisit
 pair: once with the real posterior, once with the posterior of the same step's image with the
@@ -16,8 +16,8 @@ from pathlib import Path
 
 import numpy as np
 import torch
+from revisit_detector import load_agent  # scripts/ is the script's own folder
 
-from benchmarks.revisit_detector import load_agent
 from dreamer_lvs.evaluation import detector_setting, latent_pairs, oracle_pairs
 from dreamer_lvs.world_model import ObsSpec
 

@@ -3,9 +3,9 @@
 Loads a run's checkpoint, plays episodes (some with sampled actions, for variety, some
 greedy), and scores every detector setting over all pairs of steps of each episode::
 
-    python -m benchmarks.revisit_detector RUN_DIR [--sampled 10] [--greedy 5] [--json]
+    python scripts/revisit_detector.py RUN_DIR [--sampled 10] [--greedy 5] [--json]
 
-This is how the defaults of ``lvs.revisit`` and ``lvs.threshold`` were chosen (README).
+This is how the defaults of ``lvs.revisit`` and ``lvs.threshold`` were chosen (docs/method.md).
 """
 
 from __future__ import annotations
