@@ -1,5 +1,8 @@
 """Conformance over every registered world, built through the registry (worlds.make)."""
 
+import subprocess
+import sys
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -84,3 +87,15 @@ def test_short_horizon_truncates(name):
         assert outcomes == [(False, False), (False, False), (False, True)]
     else:
         assert outcomes[-1][0] or outcomes[-1][1]
+
+
+def test_gymnasium_make_needs_no_import_of_worlds(tmp_path):
+    """The install registers the worlds with Gymnasium (``dreamer_lvs_worlds.pth``), so a
+    fresh interpreter makes a world by id alone, from any folder."""
+    code = (
+        "import gymnasium as g; g.make('worlds/YoubotCover-v0'); g.make('worlds/CliffWalking-v0')"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=120
+    )
+    assert done.returncode == 0, done.stderr[-2000:]

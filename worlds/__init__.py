@@ -65,9 +65,19 @@ WORLDS: tuple[WorldSpec, ...] = (
     ),
 )
 
-for _spec in WORLDS:
-    if _spec.id not in gym.registry:
-        gym.register(id=_spec.id, entry_point=_spec.entry_point, max_episode_steps=_spec.horizon)
+
+def register() -> None:
+    """Register every world with Gymnasium (once; ids and entry points only, so no world
+    module is imported). Runs on ``import worlds``, and, through the ``gymnasium.envs``
+    plugin of the install, whenever ``gymnasium`` is imported (``dreamer_lvs.gym_plugin``)."""
+    for world in WORLDS:
+        if world.id not in gym.registry:
+            gym.register(
+                id=world.id, entry_point=world.entry_point, max_episode_steps=world.horizon
+            )
+
+
+register()
 
 
 def spec(name: str) -> WorldSpec:
