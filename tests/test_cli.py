@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 import pytest
+import torch
 
 from dreamer_lvs.config import load_config
 
@@ -302,6 +303,22 @@ def test_bad_config_file(run_cli, tmp_path, text, message):
 def test_bad_input_creates_no_run_folder(run_cli, tmp_path):
     assert_usage_error(*run_cli(tabular_args(tmp_path, "--set", "env.layout=#S..#")))
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize(
+    "bad",
+    [
+        ["--set", "env.layout=#S..#"],  # the world rejects the layout when it starts
+        pytest.param(
+            ["--device", "cuda"],
+            marks=pytest.mark.skipif(torch.cuda.is_available(), reason="a CUDA device exists"),
+        ),
+    ],
+)
+def test_train_stopped_by_bad_input_leaves_no_run_folder(run_cli, tmp_path, bad):
+    argv = ["train", "--env", "cliff", "--size", "tiny", "--quiet", "--steps", "50"]
+    assert_usage_error(*run_cli([*argv, "--logdir", str(tmp_path / "logs"), *bad]))
+    assert not (tmp_path / "logs").exists() or list((tmp_path / "logs").iterdir()) == []
 
 
 def test_envs_check_json(run_cli, tmp_path, monkeypatch):
