@@ -21,14 +21,15 @@ import numpy as np
 import pytest
 import torch
 from helpers import TINY as BASE
+from helpers import load_script
 
-from benchmarks import web_screenshot
 from dreamer_lvs import cli, recording
 from dreamer_lvs.config import load_config
 from dreamer_lvs.logger import read_jsonl
 from dreamer_lvs.trainer import build_agent
 
 rr = pytest.importorskip("rerun")
+web_screenshot = load_script("web_screenshot")
 
 TINY = [*BASE, "--set", "train.threads=1", "--set", "record.episodes=2"]
 ROOT = Path(__file__).resolve().parents[1]
@@ -268,11 +269,16 @@ def test_web_viewer_serves_on_localhost(lvs_run, tmp_path):
         assert url.startswith(f"http://127.0.0.1:{port}/?url=rerun%2Bhttp://127.0.0.1:")
 
 
-@pytest.mark.skipif(
-    web_screenshot.find_browser() is None,
-    reason="no chromium + chromedriver (Debian packages chromium, chromium-driver)",
-)
+@pytest.mark.slow
 def test_headless_chromium_renders_the_recording(lvs_run, tmp_path):
+    """Serves a recording with ``replay --web`` and loads it in headless Chromium until the
+    map is drawn. Skipped where Chromium is missing, except in CI (``CI`` set), where
+    ``.ci/run`` installs it and a missing browser is a failure."""
+    if web_screenshot.find_browser() is None:
+        why = "no chromium + chromedriver (Debian packages chromium, chromium-driver)"
+        if os.environ.get("CI"):
+            pytest.fail(f"CI runs the browser test: {why}")
+        pytest.skip(why)
     shot = tmp_path / "shot.png"
 
     def ready(rgb):  # the trajectory (vector primitives) is drawn in the map view
