@@ -100,7 +100,7 @@ class RunRecord:
 
 def load_run(run_dir: str | Path, name: str) -> RunRecord:
     """Read one run folder made by ``compare`` (``run.json``, ``config.yaml``,
-    ``results.json``, ``evals.jsonl``, ``episodes.jsonl``)."""
+    ``results.json``, ``evals.jsonl``)."""
     run_dir = Path(run_dir)
     status = read_status(run_dir)
     rec = RunRecord(
@@ -134,8 +134,8 @@ def load_run(run_dir: str | Path, name: str) -> RunRecord:
         rec.window = cfg.train.final_window if cfg else rec.window
         rec.x = [int(e["env_step"]) for e in evals]
         rec.eval_returns = [float(r) for e in evals for r in e.get("returns", [])]
-        train = [float(e["return"]) for e in read_jsonl(run_dir / "episodes.jsonl")]
-        rec.train_mean = float(np.mean(train[-rec.window :])) if train else math.nan
+        train_mean = results.get("train_mean")  # written by train since 0.2.0
+        rec.train_mean = math.nan if train_mean is None else float(train_mean)
     rec.curve = [float(e["mean_return"]) for e in evals]
     rec.traps = [None if e.get("trap") is None else bool(e["trap"]) for e in evals]
     rec.held = [e.get("trap_states_held") for e in evals]

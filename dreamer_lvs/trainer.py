@@ -456,6 +456,8 @@ class Trainer:
         evals = read_jsonl(self.dir / "evals.jsonl")
         returns = [r for e in evals for r in e["returns"]][-self.cfg.train.final_window :]
         successes = [self._success(r) for r in returns]
+        train = [e["return"] for e in read_jsonl(self.dir / "episodes.jsonl")]
+        train = train[-self.cfg.train.final_window :]
         c = self.counters
         return {
             "env": self.cfg.env.name,
@@ -466,6 +468,8 @@ class Trainer:
                 float(np.mean(successes)) if returns and None not in successes else None
             ),
             "final_window_episodes": len(returns),
+            # The mean return of the last final_window training (exploring) episodes.
+            "train_mean": float(np.mean(train)) if train else None,
             "env_steps": c.env_steps,
             "episodes": c.episodes,
             "updates": c.updates,
