@@ -251,49 +251,58 @@ def _run_folder(path: str) -> Path:
     return run_dir
 
 
+def _resumed_run(args: argparse.Namespace) -> tuple[Config, Path]:
+    """The config and folder of ``train --resume RUN_DIR``."""
+    explicit = [
+        f
+        for f in ("env", "method", "size", "obs", "logdir", "config")
+        if getattr(args, f) not in (None, [])
+    ]
+    if explicit:
+        raise UsageError(f"--resume takes the run's own config; drop --{explicit[0]}")
+    run_dir = _run_folder(args.resume)
+    return load_config([run_dir / "config.yaml"], [*args.set, *_train_overrides(args)]), run_dir
+
+
+def _new_run_config(args: argparse.Namespace) -> Config:
+    """The resolved config of a fresh ``train``: presets, then flags and ``--set``."""
+    world = worlds.spec(args.env or "cliff").short
+    method = args.method or "lvs"
+    if method not in METHODS:
+        raise UsageError(f"unknown method '{method}' (known: {', '.join(METHODS)})")
+    presets = [*train_presets(world, args.size), *args.config]
+    for override in args.set:
+        if override.partition("=")[0].strip() in ("env.name", "train.method"):
+            raise UsageError(f"use --env / --method instead of --set {override}")
+    obs_default = [] if args.obs else ["env.obs=pixels"]  # pixels first; --set wins
+    solve = []
+    if args.until_solved:
+        from dreamer_lvs.to_result import THRESHOLDS
+
+        if world not in THRESHOLDS:
+            raise UsageError(
+                f"--until-solved: no threshold for '{world}'; use --set train.solve_at=X"
+            )
+        solve = [f"train.solve_at={THRESHOLDS[world]}"]
+    overrides = [
+        *obs_default,
+        *solve,
+        *args.set,
+        *_train_overrides(args),
+        f"env.name={world}",
+        f"train.method={method}",
+    ]
+    return load_config(presets, overrides)
+
+
 def cmd_train(args: argparse.Namespace) -> int:
     from dreamer_lvs.trainer import Trainer
 
     if args.resume is not None:
-        explicit = [
-            f
-            for f in ("env", "method", "size", "obs", "logdir", "config")
-            if getattr(args, f) not in (None, [])
-        ]
-        if explicit:
-            raise UsageError(f"--resume takes the run's own config; drop --{explicit[0]}")
-        run_dir = _run_folder(args.resume)
-        overrides = [*args.set, *_train_overrides(args)]
-        cfg = load_config([run_dir / "config.yaml"], overrides)
+        cfg, run_dir = _resumed_run(args)
     else:
-        world = worlds.spec(args.env or "cliff").short
-        method = args.method or "lvs"
-        if method not in METHODS:
-            raise UsageError(f"unknown method '{method}' (known: {', '.join(METHODS)})")
-        presets = [*train_presets(world, args.size), *args.config]
-        for override in args.set:
-            if override.partition("=")[0].strip() in ("env.name", "train.method"):
-                raise UsageError(f"use --env / --method instead of --set {override}")
-        obs_default = [] if args.obs else ["env.obs=pixels"]  # pixels first; --set wins
-        solve = []
-        if args.until_solved:
-            from dreamer_lvs.to_result import THRESHOLDS
-
-            if world not in THRESHOLDS:
-                raise UsageError(
-                    f"--until-solved: no threshold for '{world}'; use --set train.solve_at=X"
-                )
-            solve = [f"train.solve_at={THRESHOLDS[world]}"]
-        overrides = [
-            *obs_default,
-            *solve,
-            *args.set,
-            *_train_overrides(args),
-            f"env.name={world}",
-            f"train.method={method}",
-        ]
-        cfg = load_config(presets, overrides)
-        run_dir = make_run_dir(cfg.logdir, world, method, cfg.seed)
+        cfg = _new_run_config(args)
+        run_dir = make_run_dir(cfg.logdir, cfg.env.name, cfg.train.method, cfg.seed)
     try:
         trainer = Trainer(cfg, run_dir, resume=args.resume is not None, progress=not args.quiet)
     except BaseException:
