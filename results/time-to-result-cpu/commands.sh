@@ -1,6 +1,6 @@
 # Time to result on the CPU: the commands behind the JSON files of this folder.
 # Each seed has one core (--jobs 1 --threads 1, two such benchmarks side by side on 2 cores).
-# Where a world's seeds ran in two calls, their JSON files are merged into {world}-{method}.json.
+# Where a world's seeds ran as two commands, their JSON files are merged into {world}-{method}.json.
 B="dreamer-lvs bench --to-result --jobs 1 --threads 1"
 
 # LVS with the world presets (configs/world/*.yaml)
