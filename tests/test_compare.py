@@ -418,6 +418,7 @@ def test_progress_of_a_running_run(tmp_path, capsys):
     again.close()
 
 
+@pytest.mark.slow
 def test_ray_backend_same_report_layout(run_cli, local_run):
     pytest.importorskip("ray", reason="the ray extra is not installed (pip install '.[ray]')")
     local, code, stdout, err = local_run

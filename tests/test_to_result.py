@@ -93,6 +93,7 @@ def test_solved_at_the_first_confirmation(run_cli, tmp_path):
     assert saved["summary"] == {"seeds": 1, "solved": 1, "median_wall_s": full["wall_s"]}
 
 
+@pytest.mark.slow
 def test_unreachable_threshold_trains_to_the_budget(run_cli, tmp_path):
     out = tmp_path / "tr.json"
     code, stdout, _ = run_cli(
@@ -109,6 +110,7 @@ def test_unreachable_threshold_trains_to_the_budget(run_cli, tmp_path):
     assert "| cliff | lvs | 1 | no |" in stdout
 
 
+@pytest.mark.slow
 def test_limit_stops_a_seed(run_cli, tmp_path):
     out = tmp_path / "tr.json"
     extra = ["--set", "train.steps=100000", "--threshold", "5", "--limit", "12"]

@@ -136,6 +136,7 @@ def long_run(logdir: Path) -> list[str]:
     return [*cli, "--logdir", str(logdir), *TINY, "--steps", "100000"]
 
 
+@pytest.mark.slow
 def test_sigkill_mid_run_then_resume(tmp_path):
     logdir = tmp_path / "logs"
     cmd = [*long_run(logdir), "--set", "train.checkpoint_every=10", "--set", "train.chunk=16"]
