@@ -1,3 +1,3 @@
 """dreamer-lvs: Dreamer with last-visit sampling for undiscounted RL."""
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
