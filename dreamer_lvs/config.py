@@ -19,7 +19,7 @@ keep a frozen config mutable).
 Presets live in ``configs/`` at the repository root (:data:`CONFIG_DIR`). They are not
 part of the installed package, so they are found only in a source checkout (the
 project is installed with ``pip install -e .``); without them the dataclass defaults
-still apply, since ``configs/defaults.yaml`` restates them exactly.
+still apply, since ``configs/defaults.yaml`` is generated from them (:func:`defaults_yaml`).
 """
 
 from __future__ import annotations
@@ -728,6 +728,46 @@ def describe(cfg_cls: type = Config, prefix: str = "") -> list[tuple[str, str, A
             value = getattr(defaults, f.name)
             rows.append((prefix + f.name, _type_name(tp), value, f.metadata.get("help", "")))
     return rows
+
+
+def _yaml_scalar(value: Any) -> str:
+    """``value`` as one line of YAML (flow style for sequences)."""
+    text = yaml.safe_dump({"k": _to_yaml_value(value)}, default_flow_style=True, width=10**6)
+    return text.strip()[len("{k: ") : -1]
+
+
+def _to_yaml_value(value: Any) -> Any:
+    return [_to_yaml_value(v) for v in value] if isinstance(value, tuple | list) else value
+
+
+def defaults_yaml(cfg_cls: type = Config) -> str:
+    """The text of ``configs/defaults.yaml``: every key of the schema with its default and
+    its help text as a comment. The dataclasses are the one source of the defaults; the
+    file is generated from them (``tests/test_config.py`` checks that it is up to date)::
+
+        python -c "from dreamer_lvs.config import defaults_yaml; print(defaults_yaml(), end='')" \\
+            > configs/defaults.yaml
+    """
+    lines = [
+        "# Every config key with its default, generated from the dataclasses of",
+        "# dreamer_lvs/config.py (defaults_yaml); edit those, not this file. Later presets",
+        "# (configs/world/*.yaml, configs/size/*.yaml) and overrides (--set a.b=value) win.",
+    ]
+
+    def emit(cls: type, indent: str) -> None:
+        defaults = cls()
+        for f in dataclasses.fields(cls):
+            tp = _hints(cls)[f.name]
+            if _is_section(tp):
+                lines.extend(["", f"{indent}{f.name}:  # {f.metadata.get('help', '')}".rstrip()])
+                emit(tp, indent + "  ")
+            else:
+                entry = f"{indent}{f.name}: {_yaml_scalar(getattr(defaults, f.name))}"
+                lines.append(f"{entry:<27} # {f.metadata.get('help', '')}".rstrip(" #"))
+
+    lines.append("")
+    emit(cfg_cls, "")
+    return "\n".join(lines) + "\n"
 
 
 def preset_path(kind: str, name: str) -> Path | None:

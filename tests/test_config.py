@@ -18,6 +18,7 @@ from dreamer_lvs.config import (
     config_get,
     config_to_dict,
     default_presets,
+    defaults_yaml,
     describe,
     load_config,
     preset_path,
@@ -50,6 +51,15 @@ def test_defaults_yaml_equals_dataclass_defaults():
     assert load_config([path]) == Config()
     raw = yaml.safe_load(path.read_text())
     assert leaf_keys(raw) == leaf_keys(config_to_dict(Config())), "defaults.yaml misses keys"
+
+
+def test_defaults_yaml_is_generated_from_the_dataclasses():
+    """The dataclasses are the one source of the defaults; the YAML file is their print."""
+    regenerate = (
+        'configs/defaults.yaml is out of date: python -c "from dreamer_lvs.config import '
+        "defaults_yaml; print(defaults_yaml(), end='')\" > configs/defaults.yaml"
+    )
+    assert (CONFIG_DIR / "defaults.yaml").read_text() == defaults_yaml(), regenerate
 
 
 @pytest.mark.parametrize("world, episodes, tie", [("cliff", 3000, 0.0), ("gathering", 10000, 0.05)])
