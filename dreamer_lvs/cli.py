@@ -405,13 +405,13 @@ def cmd_eval(args: argparse.Namespace) -> int:
 
 
 def cmd_replay(args: argparse.Namespace) -> int:
-    from dreamer_lvs import recording
+    from dreamer_lvs import viewer
 
     try:
-        recording.recording_files(args.paths)  # one clear line for a bad path, exit 2
+        viewer.recording_files(args.paths)  # one clear line for a bad path, exit 2
     except ValueError as err:
         raise UsageError(str(err)) from None
-    return recording.replay(args.paths, args.episode, args.web, args.port, args.grpc_port)
+    return viewer.replay(args.paths, args.episode, args.web, args.port, args.grpc_port)
 
 
 def cmd_to_result(args: argparse.Namespace) -> int:

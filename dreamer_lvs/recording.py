@@ -1,4 +1,4 @@
-"""Rerun recordings of greedy evaluations, and ``dreamer-lvs replay``.
+"""Rerun recordings of greedy evaluations (``dreamer-lvs replay`` opens them: ``viewer.py``).
 
 A run's recordings are ``RUN_DIR/recordings/eval-{tag}.rrd``, one file per recorded
 evaluation, each written to a temporary file and renamed. Every file of a run carries the
@@ -31,13 +31,8 @@ from __future__ import annotations
 
 import math
 import os
-import shutil
-import signal
-import subprocess
-import sys
 import tempfile
-import time
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -45,6 +40,9 @@ from typing import Any
 import cv2
 import numpy as np
 import torch
+
+import worlds
+from worlds.maps import WorldMap, raster
 
 APP_ID = "dreamer-lvs"
 FOLDER = "recordings"
@@ -70,177 +68,9 @@ REVISIT_COLOR = (230, 0, 200)
 # ------------------------------------------------------------------------ world maps
 
 
-@dataclass
-class WorldMap:
-    """A world's top-down map in 2-D map coordinates (``y`` down, as in the viewer).
-
-    Attributes:
-        regions: ``(label, x0, y0, x1, y1, rgb)`` rectangles, drawn in order.
-        markers: ``(label, x, y, rgb)`` points (start, goal, items, guards, cube).
-        to_map: ``info -> (x, y)``, the agent's map position from a step's ``info``.
-        cells: grid worlds: ``state -> (x, y)`` map centre of an exact-model state.
-        moves: grid worlds: ``(A, 2)`` map direction of each action, for policy arrows.
-    """
-
-    regions: list[tuple[str, float, float, float, float, tuple[int, int, int]]]
-    markers: list[tuple[str, float, float, tuple[int, int, int]]]
-    to_map: Callable[[dict], tuple[float, float] | None]
-    cells: Callable[[tuple], tuple[float, float]] | None = None
-    moves: np.ndarray | None = None
-
-
-def _position(info: dict) -> tuple[float, float] | None:
-    pos = info.get("position")
-    return None if pos is None else (float(pos[0]), float(pos[1]))
-
-
 def world_map(env) -> WorldMap:
-    """The map of ``env``'s world from its geometry (a generic empty map when unknown)."""
-    base = env.unwrapped
-    module = type(base).__module__
-    if module == "worlds.grid":
-        return to_pixels(_grid_map(base), 16.0)
-    if module == "worlds.doom":
-        return to_pixels(_doom_map(), 0.25, 12.0)  # map units: a player is 32 wide
-    if module == "worlds.jaco":
-        return to_pixels(_jaco_map(), 16.0)
-    if module == "worlds.youbot":
-        return to_pixels(_youbot_map(), 60.0, 15.0)  # metres; a forward step is 0.25 m
-    return WorldMap([], [], _position)
-
-
-def _grid_map(base) -> WorldMap:
-    from worlds.grid import CELL_COLORS, LEGEND, MOVES
-
-    regions = []
-    for y in range(base.height):
-        for x in range(base.width):
-            char = base.cell(x, y)
-            regions.append((LEGEND[char], x, y, x + 1, y + 1, CELL_COLORS[char]))
-    markers = []
-    for y in range(base.height):
-        for x in range(base.width):
-            char = base.cell(x, y)
-            if char in "SGI":
-                color = {"S": (120, 120, 120), "G": (230, 180, 0), "I": (20, 170, 60)}[char]
-                markers.append((LEGEND[char], x + 0.5, y + 0.5, color))
-
-    def to_map(info):
-        pos = _position(info)
-        return None if pos is None else (pos[0] + 0.5, pos[1] + 0.5)
-
-    return WorldMap(
-        regions, markers, to_map, lambda s: (s[0] + 0.5, s[1] + 0.5), MOVES.astype(float)
-    )
-
-
-def _doom_map() -> WorldMap:
-    from worlds import doom
-
-    colors = {
-        "west": (200, 200, 200),
-        "east": (200, 200, 200),
-        "north": (200, 200, 200),
-        "dead": (200, 60, 60),
-        "target": (40, 200, 60),
-        "alcove": (120, 60, 60),
-    }
-    regions = [
-        (name if name != "dead" else "dead zone", x0, -y1, x1, -y0, colors.get(name, (180,) * 3))
-        for name, x0, y0, x1, y1 in doom.map_regions()
-    ]
-    markers = [("start", doom.START[0], -doom.START[1], (120, 120, 120))]
-    markers += [("guard", x, -y, (90, 0, 0)) for x, y, _, t in doom.map_things() if t != 1]
-    markers.append(("target", doom.TARGET[0], -doom.TARGET[1], (0, 140, 0)))
-
-    def to_map(info):
-        pos = _position(info)
-        return None if pos is None else (pos[0], -pos[1])
-
-    return WorldMap(regions, markers, to_map)
-
-
-def _jaco_map() -> WorldMap:
-    from worlds import jaco
-
-    colors = {".": (225, 215, 190), "~": (165, 165, 175), "#": (110, 110, 110)}
-    names = {".": "table", "~": "straight line", "#": "wall", "S": "start", "C": "cube"}
-    regions = [("table", -0.5, -0.5, len(jaco.LAYOUT[0]) + 0.5, len(jaco.LAYOUT) + 0.5, (190,) * 3)]
-    markers = []
-    for row, line in enumerate(jaco.LAYOUT):
-        for col, char in enumerate(line):
-            regions.append((names[char], col, row, col + 1, row + 1, colors.get(char, colors["."])))
-            if char == "S":
-                markers.append(("start", col + 0.5, row + 0.5, (120, 120, 120)))
-            if char == "C":
-                markers.append(("cube", col + 0.5, row + 0.5, (220, 30, 30)))
-
-    def to_map(info):
-        pos = _position(info)
-        if pos is None:
-            return None
-        row = len(jaco.LAYOUT) - 1 - (pos[0] - jaco.X_NEAR) / jaco.CELL
-        col = (jaco.Y_LEFT - pos[1]) / jaco.CELL
-        return col + 0.5, row + 0.5
-
-    return WorldMap(regions, markers, to_map)
-
-
-def _youbot_map() -> WorldMap:
-    from worlds import youbot
-
-    h, w = youbot.HALF_ROOM, 0.1
-    regions = [
-        ("wall", -h - w, -h - w, h + w, -h, (60, 60, 160)),
-        ("wall", -h - w, h, h + w, h + w, (160, 60, 60)),
-        ("wall", -h - w, -h, -h, h, (60, 160, 60)),
-        ("wall", h, -h, h + w, h, (160, 160, 60)),
-    ]
-    for cell in range(youbot.NUM_CELLS):
-        x0, x1, y0, y1 = youbot.cell_bounds(cell)
-        shade = 215 if (cell + cell // youbot.COLS) % 2 == 0 else 185
-        regions.append((f"cell {cell}", x0, -y1, x1, -y0, (shade,) * 3))
-    markers = [("start", youbot.START[0], -youbot.START[1], (120, 120, 120))]
-
-    def to_map(info):
-        pos = _position(info)
-        return None if pos is None else (pos[0], -pos[1])
-
-    return WorldMap(regions, markers, to_map)
-
-
-def to_pixels(wmap: WorldMap, px: float, unit: float | None = None) -> WorldMap:
-    """The same map in the pixel coordinates of its raster (``px`` pixels per map unit,
-    origin at the top-left corner of the regions' bounding box); ``unit`` is the size in
-    pixels of about one agent step, for markers and lines (default ``px``)."""
-    if not wmap.regions:
-        return wmap
-    x0 = min(r[1] for r in wmap.regions)
-    y0 = min(r[2] for r in wmap.regions)
-
-    def pt(p):
-        return None if p is None else ((p[0] - x0) * px, (p[1] - y0) * px)
-
-    regions = [
-        (r[0], (r[1] - x0) * px, (r[2] - y0) * px, (r[3] - x0) * px, (r[4] - y0) * px, r[5])
-        for r in wmap.regions
-    ]
-    markers = [(m[0], *pt(m[1:3]), m[3]) for m in wmap.markers]
-    cells = (lambda s: pt(wmap.cells(s))) if wmap.cells is not None else None
-    moves = wmap.moves * px if wmap.moves is not None else None
-    out = WorldMap(regions, markers, lambda info: pt(wmap.to_map(info)), cells, moves)
-    out.unit = px if unit is None else unit
-    return out
-
-
-def raster(wmap: WorldMap) -> np.ndarray:
-    """``(H, W, 3)`` uint8 picture of a pixel-coordinate map's regions, filled in order."""
-    w = int(math.ceil(max(r[3] for r in wmap.regions)))
-    h = int(math.ceil(max(r[4] for r in wmap.regions)))
-    img = np.full((h, w, 3), 255, np.uint8)
-    for _, x0, y0, x1, y1, color in wmap.regions:
-        img[max(0, round(y0)) : round(y1), max(0, round(x0)) : round(x1)] = color
-    return img
+    """The map of ``env``'s world, in raster pixels, as the world supplies it."""
+    return worlds.top_down_map(env)
 
 
 def log_world_map(rec, wmap: WorldMap) -> None:
@@ -281,7 +111,7 @@ def log_world_map(rec, wmap: WorldMap) -> None:
 
 def _scale(wmap: WorldMap) -> float:
     """A length about one grid cell of the map (for radii and line widths)."""
-    return float(getattr(wmap, "unit", 1.0))
+    return float(wmap.unit if wmap.unit is not None else 1.0)
 
 
 # ------------------------------------------------------------------- tracing episodes
@@ -408,18 +238,6 @@ def _encode(frame: np.ndarray, jpeg_quality: int, draw_order: float | None = Non
     return rr.EncodedImage(contents=buf.tobytes(), media_type=media, draw_order=draw_order)
 
 
-def action_names(env) -> list[str]:
-    """Names of a discrete world's actions (from its module's ``ACTIONS``), else indices."""
-    import importlib
-
-    n = getattr(env.action_space, "n", None)
-    module = importlib.import_module(type(env.unwrapped).__module__)
-    names = getattr(module, "ACTIONS", None)
-    if n is not None and names is not None and len(names) == n:
-        return list(names)
-    return [str(i) for i in range(int(n or 1))]
-
-
 def _pos_array(positions) -> np.ndarray:
     pts = [p for p in positions if p is not None]
     return np.array(pts, np.float32).reshape(-1, 2)
@@ -497,7 +315,7 @@ def log_episode(rec, prefix: str, trace: Trace, agent, env, wmap: WorldMap, cfg,
 
     from dreamer_lvs.traps import detect_cycle
 
-    names = action_names(env)
+    names = worlds.action_names(env)
     frames, vectors, img_reward, img_cont = imagine_open_loop(
         agent, trace.start, trace.model_actions
     )
@@ -777,156 +595,3 @@ def record_evaluation(
 
 
 # ------------------------------------------------------------------------------ replay
-
-
-def recording_files(paths: Sequence[str]) -> list[list[Path]]:
-    """The ``.rrd`` files of each argument (a run folder or a file), in order.
-
-    Raises:
-        ValueError: a path that does not exist, a folder without recordings, or a file
-            that is not a Rerun recording (one line each).
-    """
-    groups = []
-    for text in paths:
-        path = Path(text)
-        if not path.exists():
-            raise ValueError(f"'{text}' does not exist")
-        if path.is_dir():
-            files = sorted((path / FOLDER).glob("*.rrd")) or sorted(path.glob("*.rrd"))
-            if not files:
-                raise ValueError(
-                    f"'{text}' holds no recordings (no {FOLDER}/*.rrd; train with "
-                    "record.every > 0 or run 'dreamer-lvs eval RUN_DIR --record')"
-                )
-        else:
-            with open(path, "rb") as f:
-                head = f.read(len(RRD_MAGIC))
-            if head != RRD_MAGIC:
-                raise ValueError(f"'{text}' is not a Rerun recording (.rrd)")
-            files = [path]
-        groups.append(files)
-    return groups
-
-
-def latest_tag(files: Sequence[Path]) -> str | None:
-    """The evaluation tag of the last ``eval-{tag}.rrd`` file name, if any."""
-    tags = sorted(f.stem[len("eval-") :] for f in files if f.stem.startswith("eval-"))
-    return tags[-1] if tags else None
-
-
-# Headless Chromium flags under which the web viewer renders here (software WebGL).
-CHROMIUM_FLAGS = (
-    "--headless=new",
-    "--no-sandbox",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--use-angle=swiftshader",
-    "--enable-unsafe-swiftshader",
-    "--ignore-gpu-blocklist",
-)
-
-
-def rerun_binary() -> str:
-    """The ``rerun`` viewer executable that the rerun-sdk wheel ships (``rerun_cli/rerun``;
-    the ``rerun`` script on PATH is a Python wrapper that would outlive a terminate)."""
-    import importlib.util
-
-    spec = importlib.util.find_spec("rerun_cli")
-    if spec is not None and spec.origin is not None:
-        binary = Path(spec.origin).parent / ("rerun.exe" if os.name == "nt" else "rerun")
-        if binary.is_file() and os.access(binary, os.X_OK):
-            return str(binary)
-    path = os.pathsep.join([str(Path(sys.executable).parent), os.environ.get("PATH", "")])
-    found = shutil.which("rerun", path=path)
-    if found is None:
-        raise ValueError("the rerun viewer binary is not installed (pip install rerun-sdk)")
-    return found
-
-
-def has_display() -> bool:
-    """A native viewer can open: a display is set and the ``rerun`` binary is there."""
-    if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
-        return False
-    try:
-        rerun_binary()
-    except ValueError:
-        return False
-    return True
-
-
-def web_url(port: int, grpc_port: int) -> str:
-    """The web viewer's address, connected to the recordings' gRPC server."""
-    return f"http://127.0.0.1:{port}/?url=rerun%2Bhttp://127.0.0.1:{grpc_port}/proxy"
-
-
-def viewer_command(
-    files: Sequence[Path], blueprint_file: Path | None, web: bool, port: int, grpc_port: int
-) -> list[str]:
-    """The ``rerun`` command line that shows ``files`` (native, or the web viewer on
-    127.0.0.1)."""
-    cmd = [rerun_binary()]
-    if web:
-        cmd += [
-            "--serve-web",
-            "--bind",
-            "127.0.0.1",
-            "--web-viewer-port",
-            str(port),
-            "--port",
-            str(grpc_port),
-        ]
-    cmd += [str(f) for f in files]
-    if blueprint_file is not None:
-        cmd.append(str(blueprint_file))
-    return cmd
-
-
-def replay(
-    paths: Sequence[str],
-    episode: int | None = None,
-    web: bool = False,
-    port: int = 9090,
-    grpc_port: int = 9876,
-    out=sys.stdout,
-) -> int:
-    """Open the recordings of ``paths`` in the native viewer, or serve the web viewer on
-    127.0.0.1 (``web``, or no display), until the viewer exits or Ctrl-C / SIGTERM."""
-    groups = recording_files(paths)
-    files = [f for group in groups for f in group]
-    web = web or not has_display()
-    with tempfile.TemporaryDirectory(prefix="dreamer-lvs-replay-") as tmp:
-        blueprint_file = None
-        tag = latest_tag(files)
-        if episode is not None and tag is not None:
-            blueprint_file = Path(tmp) / "episode.rbl"
-            blueprint(tag, episode).save(APP_ID, blueprint_file)
-        cmd = viewer_command(files, blueprint_file, web, port, grpc_port)
-        env = dict(os.environ)
-        env.setdefault("RERUN_ANALYTICS", "off")
-        proc = subprocess.Popen(cmd, env=env)
-        previous = signal.signal(signal.SIGTERM, lambda *_: proc.terminate())
-        try:
-            if web:
-                print(
-                    f"web viewer: {web_url(port, grpc_port)}  ({len(groups)} run(s), "
-                    f"{len(files)} file(s); Ctrl-C to stop)",
-                    file=out,
-                    flush=True,
-                )
-            code = proc.wait()
-        except KeyboardInterrupt:
-            proc.terminate()
-            code = 0
-        finally:
-            signal.signal(signal.SIGTERM, previous)
-            if proc.poll() is None:
-                proc.terminate()
-                try:
-                    proc.wait(timeout=5)
-                except subprocess.TimeoutExpired:
-                    proc.kill()
-            time.sleep(0)
-    return 0 if code in (0, -signal.SIGTERM) else code

@@ -27,7 +27,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from dreamer_lvs import recording
+from dreamer_lvs import recording, viewer
 
 CHROMIUM = ("chromium", "chromium-browser", "google-chrome")
 
@@ -75,7 +75,7 @@ def chromium_session(size=(1600, 1000)):
             except OSError:
                 time.sleep(0.1)
         with tempfile.TemporaryDirectory() as profile:
-            args = [*recording.CHROMIUM_FLAGS, f"--user-data-dir={profile}"]
+            args = [*viewer.CHROMIUM_FLAGS, f"--user-data-dir={profile}"]
             args.append(f"--window-size={size[0]},{size[1]}")
             caps = {
                 "capabilities": {
@@ -134,13 +134,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--training", action="store_true", help="open on the training tab")
     parser.add_argument("--wait", type=float, default=90.0)
     args = parser.parse_args(argv)
-    files = [f for group in recording.recording_files(args.paths) for f in group]
+    files = [f for group in viewer.recording_files(args.paths) for f in group]
     port, grpc = free_port(), free_port()
     with tempfile.TemporaryDirectory() as tmp:
         layout = Path(tmp) / "layout.rbl"
-        tag = recording.latest_tag(files)
+        tag = viewer.latest_tag(files)
         recording.blueprint(tag, args.episode, args.training).save(recording.APP_ID, layout)
-        cmd = recording.viewer_command(files, layout, True, port, grpc)
+        cmd = viewer.viewer_command(files, layout, True, port, grpc)
         proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         try:
             time.sleep(3)
@@ -151,7 +151,7 @@ def main(argv: list[str] | None = None) -> int:
                     and colour_pixels(rgb, recording.PATH_COLOR) > 100
                 )
 
-            ok = screenshot(recording.web_url(port, grpc), args.out, ready, args.wait)
+            ok = screenshot(viewer.web_url(port, grpc), args.out, ready, args.wait)
             print(f"{args.out}: {'rendered' if ok else 'not ready after the wait'}")
         finally:
             proc.terminate()

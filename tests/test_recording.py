@@ -23,10 +23,12 @@ import torch
 from helpers import TINY as BASE
 from helpers import load_script
 
-from dreamer_lvs import cli, recording
+import worlds
+from dreamer_lvs import cli, recording, viewer
 from dreamer_lvs.config import load_config
 from dreamer_lvs.logger import read_jsonl
 from dreamer_lvs.trainer import build_agent
+from worlds import maps
 
 rr = pytest.importorskip("rerun")
 web_screenshot = load_script("web_screenshot")
@@ -253,7 +255,7 @@ def web_viewer(run_dir: Path, tmp_path: Path):
         assert status == 200
         log.seek(0)
         lines = [line for line in log.read().splitlines() if line.startswith("web viewer:")]
-        url = recording.web_url(port, grpc)
+        url = viewer.web_url(port, grpc)
         assert lines and url in lines[0]
         yield url, port
     finally:
@@ -294,9 +296,9 @@ def test_headless_chromium_renders_the_recording(lvs_run, tmp_path):
 @pytest.mark.parametrize(
     ("world", "labels"),
     [
-        ("_doom_map", {"dead zone", "target", "alcove", "west", "north", "east"}),
-        ("_jaco_map", {"table", "straight line", "wall", "start", "cube"}),
-        ("_youbot_map", {"wall", "cell 0", "cell 5"}),
+        ("doom", {"dead zone", "target", "alcove", "west", "north", "east"}),
+        ("jaco", {"table", "straight line", "wall", "start", "cube"}),
+        ("youbot", {"wall", "cell 0", "cell 5"}),
     ],
 )
 def test_maps_of_the_simulated_worlds(world, labels):
@@ -304,12 +306,23 @@ def test_maps_of_the_simulated_worlds(world, labels):
     inside the map's raster."""
     import importlib
 
-    wmap = getattr(recording, world)()
+    wmap = getattr(maps, f"{world}_map")()
     assert labels <= {r[0] for r in wmap.regions} | {m[0] for m in wmap.markers}
-    module = importlib.import_module(f"worlds.{world[1:-4]}")
-    start = {"_doom_map": lambda: module.START[:2], "_jaco_map": lambda: module.cell_xy(3, 0)}
-    start["_youbot_map"] = lambda: module.START
-    px = recording.to_pixels(wmap, 16.0)
+    module = importlib.import_module(f"worlds.{world}")
+    start = {"doom": lambda: module.START[:2], "jaco": lambda: module.cell_xy(3, 0)}
+    start["youbot"] = lambda: module.START
+    px = maps.to_pixels(wmap, 16.0)
     x, y = px.to_map({"position": start[world]()})
-    h, w = recording.raster(px).shape[:2]
+    h, w = maps.raster(px).shape[:2]
     assert 0 <= x < w and 0 <= y < h
+
+
+def test_every_world_supplies_its_map_and_action_names():
+    """The recorder draws every registered world through the world's own description."""
+    for spec in worlds.WORLDS:
+        assert spec.top_down_map is not None, spec.id
+    env = worlds.make("gathering", obs="pixels")
+    wmap = worlds.top_down_map(env)
+    assert wmap.cells is not None and wmap.moves.shape == (4, 2) and wmap.unit == 16.0
+    assert worlds.action_names(env) == ["down", "up", "left", "right"]
+    env.close()
