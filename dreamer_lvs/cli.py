@@ -598,15 +598,16 @@ def config_keys_help() -> str:
 
 
 # -- parser ------------------------------------------------------------------------------
-def build_parser() -> Parser:
-    parser = Parser(
-        prog="dreamer-lvs",
-        description=(
-            "Dreamer with last-visit sampling (LVS): undiscounted RL without transient traps."
-        ),
-    )
-    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+def _add_presets(parser: argparse.ArgumentParser, config_help: str | None, set_help: str) -> None:
+    """``--config YAML`` (when ``config_help`` is given) and ``--set KEY=VALUE``, repeatable."""
+    if config_help is not None:
+        parser.add_argument(
+            "--config", action="append", default=[], metavar="YAML", help=config_help
+        )
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help=set_help)
 
+
+def _add_envs_parser(sub) -> None:
     envs = sub.add_parser("envs", help="list every registered world")
     envs.add_argument("--json", action="store_true", help="print a JSON list")
     envs.add_argument(
@@ -624,6 +625,8 @@ def build_parser() -> Parser:
     )
     envs.set_defaults(func=cmd_envs)
 
+
+def _add_bench_parser(sub) -> None:
     bench = sub.add_parser(
         "bench",
         help="speed of the Dreamer update and loop per size, of the worlds, or time to result",
@@ -672,15 +675,11 @@ def build_parser() -> Parser:
         "--logdir", default=None, help="--to-result: keep the run folders here (default: none)"
     )
     bench.add_argument("--out", default=None, help="--to-result: also write the JSON here")
-    bench.add_argument(
-        "--set",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="config override applied to every size (repeatable)",
-    )
+    _add_presets(bench, None, "config override applied to every size (repeatable)")
     bench.set_defaults(func=cmd_bench)
 
+
+def _add_tabular_parser(sub) -> None:
     tab = sub.add_parser(
         "tabular",
         help="tabular Monte Carlo control: mc / ta / lvs on a grid world",
@@ -724,23 +723,16 @@ def build_parser() -> Parser:
         help="parallel processes (default: the core count)",
     )
     tab.add_argument("--logdir", default=None, help="output folder (default: logs)")
-    tab.add_argument(
-        "--config",
-        action="append",
-        default=[],
-        metavar="YAML",
-        help="extra YAML preset, merged after the defaults (repeatable)",
-    )
-    tab.add_argument(
-        "--set",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="config override, e.g. --set tabular.lr=0.05 (repeatable)",
+    _add_presets(
+        tab,
+        "extra YAML preset, merged after the defaults (repeatable)",
+        "config override, e.g. --set tabular.lr=0.05 (repeatable)",
     )
     tab.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     tab.set_defaults(func=cmd_tabular)
 
+
+def _add_train_parser(sub) -> None:
     tr = sub.add_parser(
         "train",
         help="train Dreamer on a world (pixels or vectors)",
@@ -774,22 +766,15 @@ def build_parser() -> Parser:
         action="store_true",
         help="stop at the first confirmed solve (train.solve_at = Table IV's LVS value less 5%%)",
     )
-    tr.add_argument(
-        "--config",
-        action="append",
-        default=[],
-        metavar="YAML",
-        help="extra YAML preset (repeatable)",
-    )
-    tr.add_argument(
-        "--set",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="config override, e.g. --set behavior.discount=0.997 (repeatable)",
+    _add_presets(
+        tr,
+        "extra YAML preset (repeatable)",
+        "config override, e.g. --set behavior.discount=0.997 (repeatable)",
     )
     tr.set_defaults(func=cmd_train)
 
+
+def _add_eval_parser(sub) -> None:
     ev = sub.add_parser("eval", help="greedy evaluation of a trained run")
     ev.add_argument("run_dir", metavar="RUN_DIR", help="a run folder made by train")
     ev.add_argument("--episodes", type=positive_int, default=10, help="episodes (10)")
@@ -803,6 +788,8 @@ def build_parser() -> Parser:
     )
     ev.set_defaults(func=cmd_eval)
 
+
+def _add_compare_parser(sub) -> None:
     cmp = sub.add_parser(
         "compare",
         help="multi-seed Dreamer vs TA vs LVS (or tabular) comparison, local or on Ray",
@@ -867,26 +854,19 @@ def build_parser() -> Parser:
         "--progress-every", type=float, default=30.0, help="seconds between progress lines (30)"
     )
     cmp.add_argument("--quiet", action="store_true", help="no progress lines or bar")
-    cmp.add_argument(
-        "--config",
-        action="append",
-        default=[],
-        metavar="YAML",
-        help="extra YAML preset (repeatable)",
-    )
-    cmp.add_argument(
-        "--set",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="config override for every run (repeatable)",
+    _add_presets(
+        cmp, "extra YAML preset (repeatable)", "config override for every run (repeatable)"
     )
     cmp.set_defaults(func=cmd_compare)
 
+
+def _add_report_parser(sub) -> None:
     rep = sub.add_parser("report", help="(re)write the report of a compare folder")
     rep.add_argument("dir", metavar="DIR", help="a folder made by compare")
     rep.set_defaults(func=cmd_report)
 
+
+def _add_replay_parser(sub) -> None:
     rp = sub.add_parser(
         "replay",
         help="open Rerun recordings (native viewer, or the web viewer on 127.0.0.1)",
@@ -904,6 +884,24 @@ def build_parser() -> Parser:
         "--grpc-port", type=positive_int, default=9876, help="recording server port (9876)"
     )
     rp.set_defaults(func=cmd_replay)
+
+
+def build_parser() -> Parser:
+    parser = Parser(
+        prog="dreamer-lvs",
+        description=(
+            "Dreamer with last-visit sampling (LVS): undiscounted RL without transient traps."
+        ),
+    )
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    _add_envs_parser(sub)
+    _add_bench_parser(sub)
+    _add_tabular_parser(sub)
+    _add_train_parser(sub)
+    _add_eval_parser(sub)
+    _add_compare_parser(sub)
+    _add_report_parser(sub)
+    _add_replay_parser(sub)
     return parser
 
 
