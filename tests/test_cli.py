@@ -334,3 +334,13 @@ def test_envs_check_json(run_cli, tmp_path, monkeypatch):
         assert (tmp_path / "frames" / f"{r['env']}.png").is_file()
     code, _, err = run_cli(["envs", "--check", "--env", "nope"])
     assert code == 2 and "unknown world" in err
+
+
+def test_bench_of_a_size_from_the_package(run_cli):
+    """``bench`` runs from dreamer_lvs.bench (no benchmarks package): one JSON row."""
+    code, out, err = run_cli(
+        ["bench", "--size", "tiny", "--updates", "2", "--threads", "1", "--json"]
+    )
+    assert code == 0, err
+    row = json.loads(out)
+    assert row["size"] == "tiny" and row["updates_per_s"] > 0 and row["flops_per_update"] > 0
