@@ -9,6 +9,7 @@ import argparse
 import json
 import multiprocessing as mp
 import os
+import shutil
 import sys
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
@@ -16,20 +17,20 @@ from pathlib import Path
 import numpy as np
 
 import worlds
-from dreamer_lvs import tabular
+from dreamer_lvs import runs, tabular
 from dreamer_lvs.checkpoint import CheckpointError
 from dreamer_lvs.config import (
     METHODS,
     Config,
     ConfigError,
-    default_presets,
     describe,
     load_config,
+    resolve_config,
     save_config,
     train_presets,
 )
 from dreamer_lvs.envs import make_env
-from dreamer_lvs.io import atomic_write_bytes, atomic_write_json, atomic_write_text, make_run_dir
+from dreamer_lvs.io import atomic_write_json, make_run_dir
 
 
 class UsageError(ValueError):
@@ -78,26 +79,15 @@ def split_list(values: list[str]) -> list[str]:
     return [v for item in values for v in item.split(",") if v]
 
 
-def resolve_config(world: str, config_files: list[str], overrides: list[str]) -> Config:
-    """Presets (defaults, world, then the user's files), then ``--set`` overrides."""
-    name = worlds.spec(world).short
-    for override in overrides:
-        key, _, value = override.partition("=")
-        if key.strip() == "env.name" and value.strip() not in (name, worlds.spec(world).id):
-            raise UsageError(f"use --env to choose the world, not --set {override}")
-    presets = [*default_presets(name), *config_files]
-    return load_config(presets, [*overrides, f"env.name={name}"])
-
-
 # -- envs --------------------------------------------------------------------------------
 def cmd_envs_check(args: argparse.Namespace) -> int:
-    from benchmarks import world_bench
+    from dreamer_lvs import bench
 
     names = split_list(args.env) if args.env else [w.short for w in worlds.WORLDS]
     for name in names:
         worlds.spec(name)  # unknown names fail before any work
     frames = Path(args.frames)
-    rows = world_bench.check(names, frames, seeds=args.seeds, steps=args.speed_steps)
+    rows = bench.check(names, frames, seeds=args.seeds, steps=args.speed_steps)
     if args.json:
         print(json.dumps(rows, indent=2))
         return 0
@@ -175,8 +165,8 @@ def cmd_tabular(args: argparse.Namespace) -> int:
     run_dir = make_run_dir(cfg.logdir, cfg.env.name, "tabular-" + "-".join(methods), seeds[0])
     save_config(cfg, run_dir / "config.yaml")
     results = _run_parallel(jobs, args.jobs or os.cpu_count() or 1, quiet=args.json)
-    _write_evals(run_dir, cfg, results)
-    _write_policies(run_dir, cfg, results)
+    runs.write_tabular_evals(run_dir, cfg, results)
+    runs.write_tabular_policies(run_dir, cfg, results)
     table = []
     for gamma in gammas:
         for method in methods:
@@ -214,43 +204,6 @@ def _run_parallel(jobs: list, workers: int, quiet: bool) -> list[tabular.SeedRes
         results = [f.result() for f in futures]
     bar.close()
     return results
-
-
-def _write_evals(run_dir: Path, cfg: Config, results: list[tabular.SeedResult]) -> None:
-    """``evals.jsonl``: one line per evaluation, with the mean training return since the
-    previous one (the learning curves)."""
-    every = cfg.tabular.eval_every
-    lines = []
-    for r in results:
-        for e in r.evals:
-            window = r.train_returns[max(0, e["episode"] - every) : e["episode"]]
-            lines.append(
-                json.dumps(
-                    {
-                        "method": r.method,
-                        "gamma": r.gamma,
-                        "seed": r.seed,
-                        **e,
-                        "train_return": float(np.mean(window)),
-                    }
-                )
-            )
-    atomic_write_text(run_dir / "evals.jsonl", "\n".join(lines) + "\n")
-
-
-def _write_policies(run_dir: Path, cfg: Config, results: list[tabular.SeedResult]) -> None:
-    """``policies/{method}__g{gamma}__s{seed}.png``: each final greedy policy, traps ringed."""
-    import cv2
-
-    env = tabular.make_env(cfg)
-    for r in results:
-        img = cv2.cvtColor(tabular.policy_png(env, r), cv2.COLOR_RGB2BGR)
-        ok, data = cv2.imencode(".png", img)
-        if ok:
-            atomic_write_bytes(
-                run_dir / "policies" / f"{r.method}__g{r.gamma:g}__s{r.seed}.png", data.tobytes()
-            )
-    env.close()
 
 
 def print_table(table: list[dict], cfg: Config) -> None:
@@ -298,50 +251,66 @@ def _run_folder(path: str) -> Path:
     return run_dir
 
 
+def _resumed_run(args: argparse.Namespace) -> tuple[Config, Path]:
+    """The config and folder of ``train --resume RUN_DIR``."""
+    explicit = [
+        f
+        for f in ("env", "method", "size", "obs", "logdir", "config")
+        if getattr(args, f) not in (None, [])
+    ]
+    if explicit:
+        raise UsageError(f"--resume takes the run's own config; drop --{explicit[0]}")
+    run_dir = _run_folder(args.resume)
+    return load_config([run_dir / "config.yaml"], [*args.set, *_train_overrides(args)]), run_dir
+
+
+def _new_run_config(args: argparse.Namespace) -> Config:
+    """The resolved config of a fresh ``train``: presets, then flags and ``--set``."""
+    world = worlds.spec(args.env or "cliff").short
+    method = args.method or "lvs"
+    if method not in METHODS:
+        raise UsageError(f"unknown method '{method}' (known: {', '.join(METHODS)})")
+    presets = [*train_presets(world, args.size), *args.config]
+    for override in args.set:
+        if override.partition("=")[0].strip() in ("env.name", "train.method"):
+            raise UsageError(f"use --env / --method instead of --set {override}")
+    obs_default = [] if args.obs else ["env.obs=pixels"]  # pixels first; --set wins
+    solve = []
+    if args.until_solved:
+        from dreamer_lvs.to_result import THRESHOLDS
+
+        if world not in THRESHOLDS:
+            raise UsageError(
+                f"--until-solved: no threshold for '{world}'; use --set train.solve_at=X"
+            )
+        solve = [f"train.solve_at={THRESHOLDS[world]}"]
+    overrides = [
+        *obs_default,
+        *solve,
+        *args.set,
+        *_train_overrides(args),
+        f"env.name={world}",
+        f"train.method={method}",
+    ]
+    return load_config(presets, overrides)
+
+
 def cmd_train(args: argparse.Namespace) -> int:
     from dreamer_lvs.trainer import Trainer
 
     if args.resume is not None:
-        explicit = [
-            f
-            for f in ("env", "method", "size", "obs", "logdir", "config")
-            if getattr(args, f) not in (None, [])
-        ]
-        if explicit:
-            raise UsageError(f"--resume takes the run's own config; drop --{explicit[0]}")
-        run_dir = _run_folder(args.resume)
-        overrides = [*args.set, *_train_overrides(args)]
-        cfg = load_config([run_dir / "config.yaml"], overrides)
+        cfg, run_dir = _resumed_run(args)
     else:
-        world = worlds.spec(args.env or "cliff").short
-        method = args.method or "lvs"
-        if method not in METHODS:
-            raise UsageError(f"unknown method '{method}' (known: {', '.join(METHODS)})")
-        presets = [*train_presets(world, args.size, method), *args.config]
-        for override in args.set:
-            if override.partition("=")[0].strip() in ("env.name", "train.method"):
-                raise UsageError(f"use --env / --method instead of --set {override}")
-        obs_default = [] if args.obs else ["env.obs=pixels"]  # pixels first; --set wins
-        solve = []
-        if args.until_solved:
-            from dreamer_lvs.to_result import THRESHOLDS
-
-            if world not in THRESHOLDS:
-                raise UsageError(
-                    f"--until-solved: no threshold for '{world}'; use --set train.solve_at=X"
-                )
-            solve = [f"train.solve_at={THRESHOLDS[world]}"]
-        overrides = [
-            *obs_default,
-            *solve,
-            *args.set,
-            *_train_overrides(args),
-            f"env.name={world}",
-            f"train.method={method}",
-        ]
-        cfg = load_config(presets, overrides)
-        run_dir = make_run_dir(cfg.logdir, world, method, cfg.seed)
-    trainer = Trainer(cfg, run_dir, resume=args.resume is not None, progress=not args.quiet)
+        cfg = _new_run_config(args)
+        run_dir = make_run_dir(cfg.logdir, cfg.env.name, cfg.train.method, cfg.seed)
+    try:
+        trainer = Trainer(cfg, run_dir, resume=args.resume is not None, progress=not args.quiet)
+    except BaseException:
+        # Bad input found while starting (a layout the world rejects, a missing CUDA
+        # device): a fresh run leaves no folder behind.
+        if args.resume is None:
+            shutil.rmtree(run_dir, ignore_errors=True)
+        raise
     save_config(cfg, run_dir / "config.yaml")
     _print_parameters(trainer.agent, file=sys.stderr)
     results = trainer.run()
@@ -436,13 +405,13 @@ def cmd_eval(args: argparse.Namespace) -> int:
 
 
 def cmd_replay(args: argparse.Namespace) -> int:
-    from dreamer_lvs import recording
+    from dreamer_lvs import viewer
 
     try:
-        recording.recording_files(args.paths)  # one clear line for a bad path, exit 2
+        viewer.recording_files(args.paths)  # one clear line for a bad path, exit 2
     except ValueError as err:
         raise UsageError(str(err)) from None
-    return recording.replay(args.paths, args.episode, args.web, args.port, args.grpc_port)
+    return viewer.replay(args.paths, args.episode, args.web, args.port, args.grpc_port)
 
 
 def cmd_to_result(args: argparse.Namespace) -> int:
@@ -466,7 +435,7 @@ def cmd_to_result(args: argparse.Namespace) -> int:
         if key in ("env.name", "train.method", "seed"):
             raise UsageError(f"use --env / --method / --first-seed instead of --set {override}")
     overrides = ["env.obs=pixels", *args.set]
-    load_config(train_presets(world, None, method), overrides)  # bad overrides fail here
+    load_config(train_presets(world), overrides)  # bad overrides fail here
     jobs = [
         to_result.Job(world, method, seed, threshold, args.limit, tuple(args.set), args.logdir)
         for seed in range(args.first_seed, args.first_seed + args.seeds)
@@ -498,12 +467,11 @@ def cmd_to_result(args: argparse.Namespace) -> int:
 def cmd_bench(args: argparse.Namespace) -> int:
     if args.to_result:
         return cmd_to_result(args)
-    if args.worlds:
-        from benchmarks import world_bench
+    from dreamer_lvs import bench
 
+    if args.worlds:
         rows = [
-            {"env": w.short, "steps_per_s": world_bench.step_render_speed(w.short)}
-            for w in worlds.WORLDS
+            {"env": w.short, "steps_per_s": bench.step_render_speed(w.short)} for w in worlds.WORLDS
         ]
         if args.json:
             print(json.dumps(rows))
@@ -511,13 +479,11 @@ def cmd_bench(args: argparse.Namespace) -> int:
             for row in rows:
                 print(f"{row['env']:<10} step + render 64x64: {row['steps_per_s']:.0f} steps/s")
         return 0
-    from benchmarks import dreamer_bench
-
     sizes = split_list(args.size)
     for size in sizes:
-        train_presets("cliff", size, "dreamer")  # unknown sizes fail here
-    load_config(train_presets("cliff", sizes[0], "dreamer"), args.set)  # bad overrides too
-    rows = dreamer_bench.run(sizes, args.device, args.set, args.updates, args.threads)
+        train_presets("cliff", size)  # unknown sizes fail here
+    load_config(train_presets("cliff", sizes[0]), args.set)  # bad overrides too
+    rows = bench.run(sizes, args.device, args.set, args.updates, args.threads)
     if args.json:
         keys = (
             "size",
@@ -632,15 +598,16 @@ def config_keys_help() -> str:
 
 
 # -- parser ------------------------------------------------------------------------------
-def build_parser() -> Parser:
-    parser = Parser(
-        prog="dreamer-lvs",
-        description=(
-            "Dreamer with last-visit sampling (LVS): undiscounted RL without transient traps."
-        ),
-    )
-    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+def _add_presets(parser: argparse.ArgumentParser, config_help: str | None, set_help: str) -> None:
+    """``--config YAML`` (when ``config_help`` is given) and ``--set KEY=VALUE``, repeatable."""
+    if config_help is not None:
+        parser.add_argument(
+            "--config", action="append", default=[], metavar="YAML", help=config_help
+        )
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help=set_help)
 
+
+def _add_envs_parser(sub) -> None:
     envs = sub.add_parser("envs", help="list every registered world")
     envs.add_argument("--json", action="store_true", help="print a JSON list")
     envs.add_argument(
@@ -658,6 +625,8 @@ def build_parser() -> Parser:
     )
     envs.set_defaults(func=cmd_envs)
 
+
+def _add_bench_parser(sub) -> None:
     bench = sub.add_parser(
         "bench",
         help="speed of the Dreamer update and loop per size, of the worlds, or time to result",
@@ -706,15 +675,11 @@ def build_parser() -> Parser:
         "--logdir", default=None, help="--to-result: keep the run folders here (default: none)"
     )
     bench.add_argument("--out", default=None, help="--to-result: also write the JSON here")
-    bench.add_argument(
-        "--set",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="config override applied to every size (repeatable)",
-    )
+    _add_presets(bench, None, "config override applied to every size (repeatable)")
     bench.set_defaults(func=cmd_bench)
 
+
+def _add_tabular_parser(sub) -> None:
     tab = sub.add_parser(
         "tabular",
         help="tabular Monte Carlo control: mc / ta / lvs on a grid world",
@@ -758,23 +723,16 @@ def build_parser() -> Parser:
         help="parallel processes (default: the core count)",
     )
     tab.add_argument("--logdir", default=None, help="output folder (default: logs)")
-    tab.add_argument(
-        "--config",
-        action="append",
-        default=[],
-        metavar="YAML",
-        help="extra YAML preset, merged after the defaults (repeatable)",
-    )
-    tab.add_argument(
-        "--set",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="config override, e.g. --set tabular.lr=0.05 (repeatable)",
+    _add_presets(
+        tab,
+        "extra YAML preset, merged after the defaults (repeatable)",
+        "config override, e.g. --set tabular.lr=0.05 (repeatable)",
     )
     tab.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     tab.set_defaults(func=cmd_tabular)
 
+
+def _add_train_parser(sub) -> None:
     tr = sub.add_parser(
         "train",
         help="train Dreamer on a world (pixels or vectors)",
@@ -808,22 +766,15 @@ def build_parser() -> Parser:
         action="store_true",
         help="stop at the first confirmed solve (train.solve_at = Table IV's LVS value less 5%%)",
     )
-    tr.add_argument(
-        "--config",
-        action="append",
-        default=[],
-        metavar="YAML",
-        help="extra YAML preset (repeatable)",
-    )
-    tr.add_argument(
-        "--set",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="config override, e.g. --set behavior.discount=0.997 (repeatable)",
+    _add_presets(
+        tr,
+        "extra YAML preset (repeatable)",
+        "config override, e.g. --set behavior.discount=0.997 (repeatable)",
     )
     tr.set_defaults(func=cmd_train)
 
+
+def _add_eval_parser(sub) -> None:
     ev = sub.add_parser("eval", help="greedy evaluation of a trained run")
     ev.add_argument("run_dir", metavar="RUN_DIR", help="a run folder made by train")
     ev.add_argument("--episodes", type=positive_int, default=10, help="episodes (10)")
@@ -837,6 +788,8 @@ def build_parser() -> Parser:
     )
     ev.set_defaults(func=cmd_eval)
 
+
+def _add_compare_parser(sub) -> None:
     cmp = sub.add_parser(
         "compare",
         help="multi-seed Dreamer vs TA vs LVS (or tabular) comparison, local or on Ray",
@@ -901,26 +854,19 @@ def build_parser() -> Parser:
         "--progress-every", type=float, default=30.0, help="seconds between progress lines (30)"
     )
     cmp.add_argument("--quiet", action="store_true", help="no progress lines or bar")
-    cmp.add_argument(
-        "--config",
-        action="append",
-        default=[],
-        metavar="YAML",
-        help="extra YAML preset (repeatable)",
-    )
-    cmp.add_argument(
-        "--set",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="config override for every run (repeatable)",
+    _add_presets(
+        cmp, "extra YAML preset (repeatable)", "config override for every run (repeatable)"
     )
     cmp.set_defaults(func=cmd_compare)
 
+
+def _add_report_parser(sub) -> None:
     rep = sub.add_parser("report", help="(re)write the report of a compare folder")
     rep.add_argument("dir", metavar="DIR", help="a folder made by compare")
     rep.set_defaults(func=cmd_report)
 
+
+def _add_replay_parser(sub) -> None:
     rp = sub.add_parser(
         "replay",
         help="open Rerun recordings (native viewer, or the web viewer on 127.0.0.1)",
@@ -938,6 +884,24 @@ def build_parser() -> Parser:
         "--grpc-port", type=positive_int, default=9876, help="recording server port (9876)"
     )
     rp.set_defaults(func=cmd_replay)
+
+
+def build_parser() -> Parser:
+    parser = Parser(
+        prog="dreamer-lvs",
+        description=(
+            "Dreamer with last-visit sampling (LVS): undiscounted RL without transient traps."
+        ),
+    )
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    _add_envs_parser(sub)
+    _add_bench_parser(sub)
+    _add_tabular_parser(sub)
+    _add_train_parser(sub)
+    _add_eval_parser(sub)
+    _add_compare_parser(sub)
+    _add_report_parser(sub)
+    _add_replay_parser(sub)
     return parser
 
 

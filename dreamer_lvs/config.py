@@ -19,7 +19,7 @@ keep a frozen config mutable).
 Presets live in ``configs/`` at the repository root (:data:`CONFIG_DIR`). They are not
 part of the installed package, so they are found only in a source checkout (the
 project is installed with ``pip install -e .``); without them the dataclass defaults
-still apply, since ``configs/defaults.yaml`` restates them exactly.
+still apply, since ``configs/defaults.yaml`` is generated from them (:func:`defaults_yaml`).
 """
 
 from __future__ import annotations
@@ -36,6 +36,7 @@ from typing import Any, Literal, Union, get_args, get_origin, get_type_hints
 
 import yaml
 
+import worlds
 from dreamer_lvs.io import atomic_write_text
 
 CONFIG_DIR = Path(__file__).resolve().parent.parent / "configs"
@@ -734,6 +735,46 @@ def describe(cfg_cls: type = Config, prefix: str = "") -> list[tuple[str, str, A
     return rows
 
 
+def _yaml_scalar(value: Any) -> str:
+    """``value`` as one line of YAML (flow style for sequences)."""
+    text = yaml.safe_dump({"k": _to_yaml_value(value)}, default_flow_style=True, width=10**6)
+    return text.strip()[len("{k: ") : -1]
+
+
+def _to_yaml_value(value: Any) -> Any:
+    return [_to_yaml_value(v) for v in value] if isinstance(value, tuple | list) else value
+
+
+def defaults_yaml(cfg_cls: type = Config) -> str:
+    """The text of ``configs/defaults.yaml``: every key of the schema with its default and
+    its help text as a comment. The dataclasses are the one source of the defaults; the
+    file is generated from them (``tests/test_config.py`` checks that it is up to date)::
+
+        python -c "from dreamer_lvs.config import defaults_yaml; print(defaults_yaml(), end='')" \\
+            > configs/defaults.yaml
+    """
+    lines = [
+        "# Every config key with its default, generated from the dataclasses of",
+        "# dreamer_lvs/config.py (defaults_yaml); edit those, not this file. Later presets",
+        "# (configs/world/*.yaml, configs/size/*.yaml) and overrides (--set a.b=value) win.",
+    ]
+
+    def emit(cls: type, indent: str) -> None:
+        defaults = cls()
+        for f in dataclasses.fields(cls):
+            tp = _hints(cls)[f.name]
+            if _is_section(tp):
+                lines.extend(["", f"{indent}{f.name}:  # {f.metadata.get('help', '')}".rstrip()])
+                emit(tp, indent + "  ")
+            else:
+                entry = f"{indent}{f.name}: {_yaml_scalar(getattr(defaults, f.name))}"
+                lines.append(f"{entry:<27} # {f.metadata.get('help', '')}".rstrip(" #"))
+
+    lines.append("")
+    emit(cfg_cls, "")
+    return "\n".join(lines) + "\n"
+
+
 def preset_path(kind: str, name: str) -> Path | None:
     """Path of ``configs/{kind}/{name}.yaml`` if that file exists, else None."""
     path = CONFIG_DIR / kind / f"{name}.yaml"
@@ -748,11 +789,11 @@ def default_presets(world: str) -> list[Path]:
     return found + ([world_preset] if world_preset else [])
 
 
-def train_presets(world: str, size: str | None = None, method: str | None = None) -> list[Path]:
+def train_presets(world: str, size: str | None = None) -> list[Path]:
     """The presets of a Dreamer-family run, in merge order: defaults, the world's preset
     (which sizes the run for that world), then a size preset if one is named (``tiny`` for
     tests, ``xs`` for like-for-like speed, ...: it wins over the world's dimensions and
-    step counts), then a method preset if one exists.
+    step counts). The method is chosen by ``train.method``, not by a preset.
 
     Raises:
         ConfigError: an unknown size, naming the known ones.
@@ -764,5 +805,20 @@ def train_presets(world: str, size: str | None = None, method: str | None = None
             known = sorted(p.stem for p in (CONFIG_DIR / "size").glob("*.yaml"))
             raise ConfigError(f"unknown size '{size}' (known: {', '.join(known)})")
         presets.append(size_preset)
-    method_preset = preset_path("method", method) if method else None
-    return [*presets, *([method_preset] if method_preset else [])]
+    return presets
+
+
+def resolve_config(world: str, config_files: Sequence[str], overrides: Sequence[str]) -> Config:
+    """A tabular or comparison run's config: presets (defaults, world, then the user's
+    files), then ``--set`` overrides, with ``env.name`` set to the world's short name.
+
+    Raises:
+        ValueError: an unknown world.
+        ConfigError: ``env.name`` set to another world, or any invalid key or value.
+    """
+    name = worlds.spec(world).short
+    for override in overrides:
+        key, _, value = override.partition("=")
+        if key.strip() == "env.name" and value.strip() not in (name, worlds.spec(world).id):
+            raise ConfigError(f"use --env to choose the world, not --set {override}")
+    return load_config([*default_presets(name), *config_files], [*overrides, f"env.name={name}"])

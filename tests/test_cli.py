@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 import pytest
+import torch
 
 from dreamer_lvs.config import load_config
 
@@ -304,6 +305,22 @@ def test_bad_input_creates_no_run_folder(run_cli, tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.parametrize(
+    "bad",
+    [
+        ["--set", "env.layout=#S..#"],  # the world rejects the layout when it starts
+        pytest.param(
+            ["--device", "cuda"],
+            marks=pytest.mark.skipif(torch.cuda.is_available(), reason="a CUDA device exists"),
+        ),
+    ],
+)
+def test_train_stopped_by_bad_input_leaves_no_run_folder(run_cli, tmp_path, bad):
+    argv = ["train", "--env", "cliff", "--size", "tiny", "--quiet", "--steps", "50"]
+    assert_usage_error(*run_cli([*argv, "--logdir", str(tmp_path / "logs"), *bad]))
+    assert not (tmp_path / "logs").exists() or list((tmp_path / "logs").iterdir()) == []
+
+
 def test_envs_check_json(run_cli, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     argv = ["envs", "--check", "--env", "cliff", "youbot", "--seeds", "2", "--speed-steps", "50"]
@@ -317,3 +334,13 @@ def test_envs_check_json(run_cli, tmp_path, monkeypatch):
         assert (tmp_path / "frames" / f"{r['env']}.png").is_file()
     code, _, err = run_cli(["envs", "--check", "--env", "nope"])
     assert code == 2 and "unknown world" in err
+
+
+def test_bench_of_a_size_from_the_package(run_cli):
+    """``bench`` runs from dreamer_lvs.bench (no benchmarks package): one JSON row."""
+    code, out, err = run_cli(
+        ["bench", "--size", "tiny", "--updates", "2", "--threads", "1", "--json"]
+    )
+    assert code == 0, err
+    row = json.loads(out)
+    assert row["size"] == "tiny" and row["updates_per_s"] > 0 and row["flops_per_update"] > 0
