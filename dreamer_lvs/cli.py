@@ -806,7 +806,10 @@ def _add_compare_parser(sub) -> None:
         "--method",
         nargs="+",
         default=None,
-        help="methods, space- or comma-separated (default dreamer ta lvs; --tabular: mc ta lvs)",
+        help=(
+            "methods, space- or comma-separated (default dreamer ta lvs lvs-off; lvs-off is "
+            "lvs with lvs.revisit=off; --tabular: mc ta lvs)"
+        ),
     )
     cmp.add_argument("--seeds", type=positive_int, default=10, help="seeds per method (10)")
     cmp.add_argument("--first-seed", type=non_negative_int, default=0, help="first seed (0)")

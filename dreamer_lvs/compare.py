@@ -34,10 +34,11 @@ from typing import Any
 import worlds
 from dreamer_lvs import tabular
 from dreamer_lvs.config import (
-    METHODS,
+    COMPARED,
     Config,
     config_to_dict,
     load_config,
+    method_overrides,
     resolve_config,
     save_config,
     train_presets,
@@ -127,7 +128,7 @@ def build_jobs(plan: Plan, out: str | Path) -> list[Job]:
     or ``--set`` fails at once (``ValueError`` / ``ConfigError``, one line).
     """
     family = "tabular" if plan.tabular else "dreamer"
-    known = tabular.METHODS if plan.tabular else METHODS
+    known = tabular.METHODS if plan.tabular else COMPARED
     methods = list(dict.fromkeys(plan.methods or known))
     for method in methods:
         if method not in known:
@@ -153,7 +154,8 @@ def build_jobs(plan: Plan, out: str | Path) -> list[Job]:
                 presets = [*train_presets(env, plan.size), *plan.config_files]
                 # Defaults first, then --set, then the explicit flags (as for train).
                 base = [*([] if plan.obs else ["env.obs=pixels"]), f"train.threads={plan.threads}"]
-                base += [*plan.overrides, f"env.name={env}", f"train.method={method}"]
+                trained, arm_sets = method_overrides(method)  # lvs-off: lvs, revisit=off
+                base += [*plan.overrides, *arm_sets, f"env.name={env}", f"train.method={trained}"]
                 base += [] if plan.steps is None else [f"train.steps={plan.steps}"]
                 base += [] if plan.device is None else [f"train.device={plan.device}"]
                 base += [] if plan.obs is None else [f"env.obs={plan.obs}"]

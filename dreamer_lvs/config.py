@@ -407,6 +407,21 @@ class RecordConfig:
 METHODS = ("dreamer", "ta", "lvs")
 """Dreamer-family methods of ``train.method``."""
 
+VARIANTS = {"lvs-off": ("lvs", ("lvs.revisit=off",))}
+"""Comparison arms that are a method with overrides: ``lvs-off`` is LVS with every step a
+last visit (a plain Q critic), the control that isolates the return split."""
+
+COMPARED = (*METHODS, *VARIANTS)
+"""The arms of ``compare`` and ``report``, in table order."""
+
+
+def method_overrides(arm: str) -> tuple[str, list[str]]:
+    """``(train.method, overrides)`` of a comparison arm (a method or a variant)."""
+    if arm in VARIANTS:
+        method, sets = VARIANTS[arm]
+        return method, list(sets)
+    return arm, []
+
 
 @dataclass(frozen=True)
 class Config:

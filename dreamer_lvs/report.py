@@ -24,7 +24,7 @@ import numpy as np
 
 import worlds
 from dreamer_lvs import tabular
-from dreamer_lvs.config import METHODS, ConfigError, load_config
+from dreamer_lvs.config import COMPARED, ConfigError, load_config
 from dreamer_lvs.io import atomic_write_bytes, atomic_write_json, atomic_write_text
 from dreamer_lvs.logger import read_jsonl
 from dreamer_lvs.runs import discover_runs, expected_runs, read_results, read_status
@@ -169,7 +169,7 @@ def load_runs(out: str | Path) -> list[RunRecord]:
 def _order(rec: RunRecord) -> tuple:
     names = [w.short for w in worlds.WORLDS]
     env = names.index(rec.env) if rec.env in names else len(names)
-    methods = tabular.METHODS if rec.family == "tabular" else METHODS
+    methods = tabular.METHODS if rec.family == "tabular" else COMPARED
     method = methods.index(rec.method) if rec.method in methods else len(methods)
     return env, rec.env, rec.family, method, rec.method, rec.gamma, rec.seed
 

@@ -4,6 +4,7 @@ local backend with tiny runs, resume, the Ray backend on a local Ray instance, b
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import io
 import json
 import shutil
@@ -552,3 +553,18 @@ def test_pool_records_the_runs_that_end_after_ctrl_c(tmp_path):
     states = {job.name: compare.read_status(job.run_dir).get("state") for job in jobs}
     assert ended, states
     assert sorted(ended) == sorted((n, "done", None) for n, s in states.items() if s == "done")
+
+
+def test_lvs_off_is_lvs_with_revisit_off_beside_lvs(tmp_path):
+    plan = compare.Plan(envs=["cliff"], seeds=1, size="tiny", obs="vector", steps=100)
+    jobs = {job.method: job for job in compare.build_jobs(plan, tmp_path)}
+    assert list(jobs) == ["dreamer", "ta", "lvs", "lvs-off"]  # the control by default
+    off, lvs = jobs["lvs-off"], jobs["lvs"]
+    assert off.cfg.train.method == "lvs" and off.cfg.lvs.revisit == "off"
+    assert lvs.cfg.lvs.revisit == "code"
+    assert dataclasses.replace(off.cfg, lvs=lvs.cfg.lvs) == lvs.cfg  # otherwise identical
+    assert off.run_dir.parent.parent.name == "lvs-off"
+    # the arm's override wins over a --set for every run
+    plan = dataclasses.replace(plan, methods=["lvs-off"], overrides=["lvs.revisit=code"])
+    (job,) = compare.build_jobs(plan, tmp_path)
+    assert job.cfg.lvs.revisit == "off"

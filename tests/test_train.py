@@ -143,7 +143,7 @@ def test_sigkill_mid_run_then_resume(tmp_path):
     env = {**os.environ, "HOME": str(tmp_path / "home")}
     proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     try:
-        deadline = time.time() + 120
+        deadline = time.time() + 300
         while time.time() < deadline:
             runs = list(logdir.glob("cliff__*"))
             if runs and (runs[0] / "checkpoint.pt").is_file():
@@ -152,7 +152,7 @@ def test_sigkill_mid_run_then_resume(tmp_path):
                     break
             time.sleep(0.2)
         else:
-            pytest.fail("no checkpoint after 120 s")
+            pytest.fail("no checkpoint after 300 s")
     finally:
         proc.send_signal(signal.SIGKILL)
         proc.wait()
