@@ -142,3 +142,33 @@ def test_evaluations_warn_when_the_detector_misses_most_revisits(
     err = capsys.readouterr().err
     assert ("revisit recall 0.20 < 0.5 at env step 30" in err) is warned
     assert ("warning" in err) is warned
+
+
+def test_prior_heads_train_reward_and_continue_on_the_prior_features():
+    from dreamer_lvs.trainer import to_tensors
+
+    def losses(weight: float, drawn_head: bool = False):
+        agent, env = tiny_agent("lvs", f"model.prior_heads={weight}")
+        if drawn_head:  # past the zero-initialised output layer, gradients reach the prior
+            with torch.no_grad():
+                [p for p in agent.wm.reward_head.parameters() if p.dim() == 2][-1].normal_()
+        obs, _ = env.reset(seed=0)
+        T = 6
+        batch = {
+            "vector": np.repeat(np.asarray(obs, np.float32)[None, None], T, 1),
+            "action": np.zeros((1, T, agent.actions), np.float32),
+            "reward": np.array([[0, 0, 0, 0, 0, 1]], np.float32),
+            "is_first": np.array([[1, 0, 0, 0, 0, 0]], bool),
+            "is_terminal": np.array([[0, 0, 0, 0, 0, 1]], bool),
+        }
+        out, _, _ = agent.wm.loss(to_tensors(batch, torch.device("cpu")))
+        return agent, out
+
+    _, plain = losses(0.0)
+    assert "reward_prior" not in plain and "cont_prior" not in plain
+    agent, both = losses(1.0)
+    assert both["reward_prior"] > 0 and both["cont_prior"] > 0
+    assert agent.loss_scales["reward_prior"] == agent.loss_scales["cont_prior"] == 1.0
+    agent, both = losses(1.0, drawn_head=True)
+    (grad,) = torch.autograd.grad(both["reward_prior"], agent.wm.rssm.img_out[-1].weight)
+    assert grad.abs().sum() > 0  # the prior learns to predict the reward
