@@ -196,7 +196,9 @@ class LVSConfig:
         "code: largest fraction of differing latent groups; distance: largest mean "
         "total-variation distance; still the same state.",
     )
-    horizon: int = _opt(0, "Imagination horizon of LVS; 0 = behavior.horizon.")
+    horizon: int = _opt(
+        10, "Imagination horizon of LVS (the paper's model-based agent: 10); 0 = behavior.horizon."
+    )
     starts: int = _opt(
         512,
         "Imagination start states per update, drawn from the B * T posterior states "

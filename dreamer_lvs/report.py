@@ -11,6 +11,7 @@ figures into the folder. Final performance is the project's one definition,
 
 from __future__ import annotations
 
+import csv
 import io
 import json
 import math
@@ -612,11 +613,38 @@ def plot_gamma(report: dict[str, Any], path: Path) -> None:
     plt.close(fig)
 
 
+EVAL_COLUMNS = (
+    "env", "method", "gamma", "seed", "env_step", "episode", "mean_return", "success_rate",
+    "trap_states",
+    "trap_states_held", "cycle_rate", "revisit_precision", "revisit_recall",
+)  # fmt: skip
+
+
+def evals_csv(out: str | Path) -> str:
+    """``evals.csv``: one row per greedy evaluation of every run folder under ``out``
+    (``env_step`` for Dreamer-family runs, the training ``episode`` for tabular seeds);
+    empty cells where a run does not measure a column. The curves and trap counts of a comparison, without
+    its run folders."""
+    buffer = io.StringIO()
+    writer = csv.DictWriter(buffer, EVAL_COLUMNS, extrasaction="ignore", lineterminator="\n")
+    writer.writeheader()
+    for run_dir in discover_runs(out):
+        try:
+            status = read_status(run_dir)
+            who = {k: status[k] for k in ("env", "method", "gamma", "seed")}
+        except (KeyError, TypeError, ValueError):
+            continue
+        for e in read_jsonl(run_dir / "evals.jsonl"):
+            writer.writerow({**e, **who})
+    return buffer.getvalue()
+
+
 def write_report(out: str | Path) -> Path:
-    """Write ``report.json``, ``report.md`` and the figures into ``out``; returns the
-    path of ``report.md``."""
+    """Write ``report.json``, ``report.md``, ``evals.csv`` and the figures into ``out``;
+    returns the path of ``report.md``."""
     out = Path(out)
     report = build_report(out)
+    atomic_write_text(out / "evals.csv", evals_csv(out))
     plot_cv(report, out / FIGURES["cv"])
     plot_curves(report, out / FIGURES["curves"])
     plot_traps(report, out / FIGURES["traps"])

@@ -4,6 +4,7 @@ local backend with tiny runs, resume, the Ray backend on a local Ray instance, b
 from __future__ import annotations
 
 import contextlib
+import csv
 import dataclasses
 import io
 import json
@@ -37,7 +38,7 @@ TINY = [
     "--set",
     "train.log_every=20",
 ]
-REPORT_FILES = {"report.md", "report.json", "cv.png", "curves.png", "traps.png"}
+REPORT_FILES = {"report.md", "report.json", "evals.csv", "cv.png", "curves.png", "traps.png"}
 
 
 @pytest.fixture(autouse=True)
@@ -181,6 +182,10 @@ def test_report_files_and_schema(run_cli, tmp_path):
     (sweep,) = data["gamma_sweep"]
     assert sweep["gamma"] == [0.9, 1.0]
     assert sweep["final_mean"] == pytest.approx([1.15, 1.25])
+    rows = list(csv.DictReader((out / "evals.csv").open()))
+    assert set(rows[0]) == set(report.EVAL_COLUMNS)
+    mine = [r for r in rows if r["method"] == "dreamer" and r["gamma"] == "0.9"]
+    assert len(mine) == 2 * 3 and {r["seed"] for r in mine} == {"0", "1"}
     text = (out / "report.md").read_text()
     assert "| cliff | dreamer | 0.9 | 2/2 | 1.150 +- 0.250 |" in text
     assert "0.69 +- 0.46" in text and "cliff/ta/gamma1/seed0" in text

@@ -27,3 +27,7 @@ train:
   length: 16
   train_ratio: 128    # 1 update per env step after prefill
   eval_every: 500     # 20 greedy episodes: 1.3-2.2% of the wall for LVS, 2.7-3.9% for TA
+
+lvs:
+  starts: 32          # imagination (lvs.source=imagination) from 32 of the 128 states:
+                      # 42.8 ms CPU per update against 66.6 with all 128 (35.2 from replay)

@@ -32,6 +32,8 @@ train:
   recent_steps: 2000   # "Gathering: recency")
 
 lvs:
+  starts: 32          # imagination (lvs.source=imagination) from 32 of the 128 states:
+                      # 42.8 ms CPU per update against 66.6 with all 128 (35.2 from replay)
   tie: 0.05            # actions within 0.05 of the best Q share the greedy probability, so
                        # a flat region is random-walked, not looped; 5 seeds at 40k with the
                        # small size: 2.862 +- 0.234, CV 0.082 (2.800 +- 0.400, CV 0.143 without)

@@ -25,3 +25,7 @@ train:
   length: 16
   train_ratio: 128    # 1 update per env step after prefill
   eval_every: 1000    # 20 greedy episodes of up to 100 steps: 0.7% of the wall
+
+lvs:
+  starts: 32          # imagination (lvs.source=imagination) from 32 of the 128 states:
+                      # 42.8 ms CPU per update against 66.6 with all 128 (35.2 from replay)

@@ -26,6 +26,8 @@ train:
   eval_every: 4000    # 20 greedy episodes of up to 200 steps took 3.7-4.1 s: 5% of the wall at 2,000
 
 lvs:
+  starts: 32          # imagination (lvs.source=imagination) from 32 of the 128 states:
+                      # 42.8 ms CPU per update against 66.6 with all 128 (35.2 from replay)
   explore_final: 0.05 # exploration 0.3 -> 0.05 over the first 30,000 env steps: 3/3 seeds
   explore_steps: 30000 # solved in 528-947 s (median 817); at a constant 0.3 seeds 0-1 were not
                        # solved in 30 and 37 minutes (greedy episodes circled after five cells)
