@@ -615,8 +615,7 @@ def plot_gamma(report: dict[str, Any], path: Path) -> None:
 
 EVAL_COLUMNS = (
     "env", "method", "gamma", "seed", "env_step", "episode", "mean_return", "success_rate",
-    "trap_states",
-    "trap_states_held", "cycle_rate", "revisit_precision", "revisit_recall",
+    "trap_states", "trap_states_held", "cycle_rate", "revisit_precision", "revisit_recall",
 )  # fmt: skip
 
 
