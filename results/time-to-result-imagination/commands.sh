@@ -1,0 +1,8 @@
+# LVS through imagination against LVS from replay on Cliff-Walking pixels (world preset),
+# 3 seeds each, one core per seed (--jobs 1 --threads 1), AMD EPYC, 2 cores. The two
+# benchmarks ran one after the other on one core while the other core ran a compare.
+B="dreamer-lvs bench --to-result --env cliff --method lvs --seeds 3 --limit 600 --jobs 1 --threads 1 --set record.every=0"
+# lvs.horizon=10 and lvs.starts=32 are the defaults of the world preset
+$B --set lvs.source=imagination --set lvs.horizon=10 --set lvs.starts=32 --set model.prior_heads=1 --out cliff-lvs-imagination.json
+$B --out cliff-lvs-replay.json
+$B --set lvs.source=imagination --set lvs.horizon=10 --set lvs.starts=32 --out cliff-lvs-imagination-no-prior-heads.json
