@@ -29,5 +29,7 @@ train:
   eval_every: 500     # 20 greedy episodes: 1.3-2.2% of the wall for LVS, 2.7-3.9% for TA
 
 lvs:
+  revisit: code        # latent revisit detector (docs/results.md, "Revisit detection on the
+  threshold: 0.0      # five worlds"): precision 0.99-1.00, recall 0.69-0.83 after 8,000 steps
   starts: 32          # imagination (lvs.source=imagination) from 32 of the 128 states:
                       # 42.8 ms CPU per update against 66.6 with all 128 (35.2 from replay)

@@ -27,5 +27,7 @@ train:
   eval_every: 2000    # 20 greedy episodes of up to 300 steps: 3.1% of the wall
 
 lvs:
+  revisit: distance    # precision 0.976, recall 0.857 after 3,000 steps; code at 0: 0.921 and
+  threshold: 0.1      # 0.854 (docs/results.md, "Revisit detection on the five worlds")
   starts: 32          # imagination (lvs.source=imagination) from 32 of the 128 states:
                       # 42.8 ms CPU per update against 66.6 with all 128 (35.2 from replay)

@@ -32,6 +32,8 @@ train:
   recent_steps: 2000   # "Gathering: recency")
 
 lvs:
+  revisit: code        # precision 1.000, recall 0.965 after 4,000 steps (docs/results.md,
+  threshold: 0.0      # "Revisit detection on the five worlds")
   starts: 32          # imagination (lvs.source=imagination) from 32 of the 128 states:
                       # 42.8 ms CPU per update against 66.6 with all 128 (35.2 from replay)
   tie: 0.05            # actions within 0.05 of the best Q share the greedy probability, so

@@ -27,5 +27,7 @@ train:
   eval_every: 1000    # 20 greedy episodes of up to 100 steps: 0.7% of the wall
 
 lvs:
+  revisit: code        # precision 1.000, recall 1.000 (48 true pairs) after 2,500 steps
+  threshold: 0.0
   starts: 32          # imagination (lvs.source=imagination) from 32 of the 128 states:
                       # 42.8 ms CPU per update against 66.6 with all 128 (35.2 from replay)
