@@ -26,8 +26,8 @@ train:
   eval_every: 4000    # 20 greedy episodes of up to 200 steps took 3.7-4.1 s: 5% of the wall at 2,000
 
 lvs:
-  revisit: code        # precision 0.433, recall 0.970 after 4,000 steps: the 32 px overhead view
-  threshold: 0.0      # merges poses; no setting reached precision 0.55 (docs/results.md)
+  revisit: code        # precision 0.433, recall 0.970 after 4,000 steps; no setting reached a
+  threshold: 0.0      # precision of 0.55 (docs/results.md, "Revisit detection")
   starts: 32          # imagination (lvs.source=imagination) from 32 of the 128 states:
                       # 42.8 ms CPU per update against 66.6 with all 128 (35.2 from replay)
   explore_final: 0.05 # exploration 0.3 -> 0.05 over the first 30,000 env steps: 3/3 seeds
