@@ -1,0 +1,8 @@
+# Table IV's Cliff-Walking row with the world preset (configs/world/cliff.yaml), 32 x 32
+# pixels, gamma = 1, 5 independent seeds, 8,000 env steps, one run per core (AMD EPYC, 2 cores).
+# lvs-off is LVS with lvs.revisit=off and otherwise identical settings.
+C="dreamer-lvs compare --env cliff --seeds 5 --steps 8000 --jobs 1 --threads 1 --set record.every=0 --out DIR"
+$C --methods dreamer ta
+$C --methods lvs
+$C --methods lvs-off
+dreamer-lvs report DIR
