@@ -622,8 +622,8 @@ EVAL_COLUMNS = (
 def evals_csv(out: str | Path) -> str:
     """``evals.csv``: one row per greedy evaluation of every run folder under ``out``
     (``env_step`` for Dreamer-family runs, the training ``episode`` for tabular seeds);
-    empty cells where a run does not measure a column. The curves and trap counts of a comparison, without
-    its run folders."""
+    empty cells where a run does not measure a column: a comparison's curves and trap
+    counts without its run folders."""
     buffer = io.StringIO()
     writer = csv.DictWriter(buffer, EVAL_COLUMNS, extrasaction="ignore", lineterminator="\n")
     writer.writeheader()
