@@ -6,7 +6,8 @@ B="dreamer-lvs bench --to-result --env cliff --method lvs --seeds 3 --limit 600 
 $B --set lvs.source=imagination --set lvs.horizon=10 --set lvs.starts=32 --set model.prior_heads=1 --out cliff-lvs-imagination.json
 $B --out cliff-lvs-replay.json
 $B --set lvs.source=imagination --set lvs.horizon=10 --set lvs.starts=32 --out cliff-lvs-imagination-no-prior-heads.json
-# Gathering, seeds 0 and 1 (one call each, merged); replay: ../time-to-result-cpu/gathering-lvs.json
+# Gathering, seeds 0 and 1, one call each, merged into gathering-lvs-imagination.json;
+# replay: ../time-to-result-cpu/gathering-lvs.json
 G="dreamer-lvs bench --to-result --env gathering --method lvs --seeds 1 --limit 900 --jobs 1 --threads 1 --set record.every=0"
 $G --first-seed 0 --set lvs.source=imagination --set model.prior_heads=1 --out gathering-imagination-0.json
 $G --first-seed 1 --set lvs.source=imagination --set model.prior_heads=1 --out gathering-imagination-1.json
