@@ -2,8 +2,8 @@
 # from 10-step imagined windows split at the last visits the latent detector finds
 # (lvs.window_targets), instead of from the replayed real windows (the default).
 #   dreamer-lvs train --env cliff --config configs/preset/imagination.yaml
-# Cliff-Walking from pixels, 3 seeds, one core each: confirmed at 0.95 in 173 / 216 / 273 s
-# against 95 / 149 / 102 s from replay (docs/results.md, "LVS through imagination").
+# Cliff-Walking from pixels, seeds 0-5, one core each: all confirmed at 0.95, median 253 s
+# against 165 s from replay (docs/results.md, "LVS through imagination").
 lvs:
   source: imagination
 model:

@@ -11,3 +11,6 @@ $B --set lvs.source=imagination --set lvs.horizon=10 --set lvs.starts=32 --out c
 G="dreamer-lvs bench --to-result --env gathering --method lvs --seeds 1 --limit 900 --jobs 1 --threads 1 --set record.every=0"
 $G --first-seed 0 --set lvs.source=imagination --set model.prior_heads=1 --out gathering-imagination-0.json
 $G --first-seed 1 --set lvs.source=imagination --set model.prior_heads=1 --out gathering-imagination-1.json
+# Seeds 3-5, the two benchmarks side by side (one core each, nothing else running)
+$B --first-seed 3 --set lvs.source=imagination --set model.prior_heads=1 --out cliff-lvs-imagination-seeds-3-5.json
+$B --first-seed 3 --out cliff-lvs-replay-seeds-3-5.json
