@@ -15,7 +15,24 @@ from torch import nn
 from dreamer_lvs.networks import Head, TwoHot
 
 
-class Critic(nn.Module):
+class SlowCopy(nn.Module):
+    """A critic ``net`` with its slow EMA copy ``slow`` (DreamerV3's slow critic)."""
+
+    net: nn.Module
+    slow: nn.Module
+
+    @torch.no_grad()
+    def update_slow(self, fraction: float) -> None:
+        for slow, fast in zip(self.slow.parameters(), self.net.parameters(), strict=True):
+            slow.lerp_(fast, fraction)
+
+    @torch.no_grad()
+    def sync_slow(self) -> None:
+        """Make the slow copy equal to the critic (after the critic is (re)initialised)."""
+        self.slow.load_state_dict(self.net.state_dict())
+
+
+class Critic(SlowCopy):
     """``v(s)`` as a two-hot distribution over symlog bins, plus a slow copy.
 
     The slow copy follows the critic by ``slow = (1 - fraction) * slow + fraction * fast``
@@ -51,18 +68,8 @@ class Critic(nn.Module):
             loss = loss + slowreg * self.twohot.nll(logits, self.slow_value(feat).detach())
         return loss
 
-    @torch.no_grad()
-    def update_slow(self, fraction: float) -> None:
-        for slow, fast in zip(self.slow.parameters(), self.net.parameters(), strict=True):
-            slow.lerp_(fast, fraction)
 
-    @torch.no_grad()
-    def sync_slow(self) -> None:
-        """Make the slow copy equal to the critic (after the critic is (re)initialised)."""
-        self.slow.load_state_dict(self.net.state_dict())
-
-
-class QCritic(nn.Module):
+class QCritic(SlowCopy):
     """LVS's dual critic: ``Q_rv(s, a)`` and ``Q_lv(s, a)`` for every discrete action, each
     a two-hot distribution over symlog bins (the head type of Dreamer's critic), each with
     its slow copy. ``Q = Q_rv + Q_lv`` is the action value the actor follows.
@@ -180,16 +187,6 @@ class QCritic(nn.Module):
                 pull = ~mask.bool() if prior_mask is None else prior_mask.bool() & ~mask.bool()
                 total = total + lv_prior * zero * pull.float()
         return total
-
-    @torch.no_grad()
-    def update_slow(self, fraction: float) -> None:
-        for slow, fast in zip(self.slow.parameters(), self.net.parameters(), strict=True):
-            slow.lerp_(fast, fraction)
-
-    @torch.no_grad()
-    def sync_slow(self) -> None:
-        """Make the slow copy equal to the critic (after the critic is (re)initialised)."""
-        self.slow.load_state_dict(self.net.state_dict())
 
 
 class ReturnNorm(nn.Module):

@@ -102,21 +102,15 @@ def warn(message: str) -> None:
 
 
 def truncate_logs(run_dir: Path, env_steps: int) -> int:
-    """Drop the JSON-lines rows of ``run_dir`` logged after env step ``env_steps`` (each
-    file rewritten atomically, only when it has such rows); returns the first TensorBoard
-    step to purge, ``env_steps + 1``."""
+    """Rewrite each JSON-lines log of ``run_dir`` (atomically) without the rows logged
+    after env step ``env_steps`` and without a torn last line; returns the first
+    TensorBoard step to purge, ``env_steps + 1``."""
     for name in LOGS:
         path = run_dir / f"{name}.jsonl"
-        rows = read_jsonl(path)
-        kept = [r for r in rows if r.get("env_step", 0) <= env_steps]
-        if len(kept) < len(rows) or (path.is_file() and len(rows) < _line_count(path)):
+        if path.is_file():
+            kept = [r for r in read_jsonl(path) if r.get("env_step", 0) <= env_steps]
             atomic_write_text(path, "".join(json.dumps(r) + "\n" for r in kept))
     return env_steps + 1
-
-
-def _line_count(path: Path) -> int:
-    with open(path, "rb") as f:
-        return sum(1 for line in f if line.strip())
 
 
 def to_tensors(batch: dict[str, np.ndarray], device: torch.device) -> dict[str, torch.Tensor]:
