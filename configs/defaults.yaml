@@ -85,6 +85,7 @@ train:  # The Dreamer training loop.
   eval_every: 2000          # Environment steps between greedy evaluations.
   eval_episodes: 10         # Greedy episodes per evaluation.
   final_window: 100         # Final performance = mean return of the last N greedy evaluation episodes.
+  final_episodes: 100       # Greedy episodes of the final evaluation, run once training reaches train.steps (0 = none): the last greedy episodes, so final performance is the final policy's.
   solve_at: null            # Stop once solved: when a greedy evaluation's mean return reaches this, a train.confirm_episodes greedy evaluation on episodes of its own confirms it, and training stops at the first confirmation; null = train all train.steps.
   confirm_episodes: 100     # Greedy episodes of a confirmation (train.solve_at).
   checkpoint_every: 500     # Updates between checkpoints (and one at exit).

@@ -218,12 +218,18 @@ def _leaves(tree: dict[str, Any], prefix: str = "") -> dict[str, Any]:
 
 
 def is_finished(job: Job) -> bool:
-    """The run has completed: ``results.json`` says so (Dreamer: at the job's steps)."""
+    """The run has completed: ``results.json`` says so (Dreamer: at the job's steps, with
+    its final evaluation when ``train.final_episodes`` asks for one)."""
     results = read_results(job.run_dir)
     if not results or not results.get("completed"):
         return False
     if job.family == "dreamer":
-        return results.get("env_steps", 0) >= job.cfg.train.steps
+        t = job.cfg.train
+        final_due = t.final_episodes > 0 and not (results.get("solved") and t.solve_at is not None)
+        # A run from before the final evaluation resumes to run it (and nothing else).
+        return results.get("env_steps", 0) >= t.steps and not (
+            final_due and not results.get("final_evaluated")
+        )
     return True
 
 

@@ -339,6 +339,11 @@ class TrainConfig:
     final_window: int = _opt(
         100, "Final performance = mean return of the last N greedy evaluation episodes."
     )
+    final_episodes: int = _opt(
+        100,
+        "Greedy episodes of the final evaluation, run once training reaches train.steps "
+        "(0 = none): the last greedy episodes, so final performance is the final policy's.",
+    )
     solve_at: float | None = _opt(
         None,
         "Stop once solved: when a greedy evaluation's mean return reaches this, a "
@@ -368,7 +373,7 @@ class TrainConfig:
         ):
             _require(getattr(self, key) > 0, f"train.{key}", "must be positive", getattr(self, key))
         _require(0 <= self.recent <= 1, "train.recent", "must lie in [0, 1]", self.recent)
-        for key in ("prefill", "eval_episodes", "threads", "recent_steps"):
+        for key in ("prefill", "eval_episodes", "final_episodes", "threads", "recent_steps"):
             _require(getattr(self, key) >= 0, f"train.{key}", "must be >= 0", getattr(self, key))
         _require(self.train_ratio > 0, "train.train_ratio", "must be positive", self.train_ratio)
         _require(

@@ -83,6 +83,8 @@ class RunRecord:
     curve: list[float] = field(default_factory=list)
     traps: list[bool | None] = field(default_factory=list)
     held: list[int | None] = field(default_factory=list)
+    final_trap: bool = False  # the last evaluation's (the final one where there is one)
+    final_held: int | None = None
     eval_returns: list[float] = field(default_factory=list)
     train_mean: float = math.nan
 
@@ -133,10 +135,17 @@ def load_run(run_dir: str | Path, name: str) -> RunRecord:
         rec.train_mean = float(results.get("train_mean", math.nan))
     else:
         rec.window = cfg.train.final_window if cfg else rec.window
-        rec.x = [int(e["env_step"]) for e in evals]
         rec.eval_returns = [float(r) for e in evals for r in e.get("returns", [])]
         train_mean = results.get("train_mean")  # written by train since 0.2.0
         rec.train_mean = math.nan if train_mean is None else float(train_mean)
+    if evals:
+        rec.final_trap = bool(evals[-1].get("trap"))
+        rec.final_held = evals[-1].get("trap_states_held")
+    # Curves and trap counts are the periodic evaluations; the final evaluation
+    # (train.final_episodes) holds the run's last greedy episodes: its final window.
+    evals = [e for e in evals if not e.get("final")]
+    if rec.family != "tabular":
+        rec.x = [int(e["env_step"]) for e in evals]
     rec.curve = [float(e["mean_return"]) for e in evals]
     rec.traps = [None if e.get("trap") is None else bool(e["trap"]) for e in evals]
     rec.held = [e.get("trap_states_held") for e in evals]
@@ -208,7 +217,7 @@ def seed_result(rec: RunRecord) -> tabular.SeedResult:
         evals=[{"trap": t} for t in known],
         eval_returns=rec.eval_returns,
         final=rec.final,
-        final_trap=bool(rec.traps[-1]) if rec.traps else False,
+        final_trap=rec.final_trap,
         train_mean=rec.train_mean,
     )
 
@@ -224,7 +233,7 @@ def table_row(runs: Sequence[RunRecord]) -> dict[str, Any]:
     if done:
         row = tabular.aggregate(first.env, [seed_result(r) for r in done])
         for p, r in zip(row["per_seed"], done, strict=True):
-            p["final_trap_states_held"] = r.held[-1] if r.held else None
+            p["final_trap_states_held"] = r.final_held
     else:
         row = {
             "env": first.env,
@@ -614,8 +623,9 @@ def plot_gamma(report: dict[str, Any], path: Path) -> None:
 
 
 EVAL_COLUMNS = (
-    "env", "method", "gamma", "seed", "env_step", "episode", "mean_return", "success_rate",
-    "trap_states", "trap_states_held", "cycle_rate", "revisit_precision", "revisit_recall",
+    "env", "method", "gamma", "seed", "env_step", "episode", "final", "mean_return",
+    "success_rate", "trap_states", "trap_states_held", "cycle_rate", "revisit_precision",
+    "revisit_recall",
 )  # fmt: skip
 
 
@@ -634,7 +644,7 @@ def evals_csv(out: str | Path) -> str:
         except (KeyError, TypeError, ValueError):
             continue
         for e in read_jsonl(run_dir / "evals.jsonl"):
-            writer.writerow({**e, **who})
+            writer.writerow({"final": False, **e, **who})  # rows before final evaluations
     return buffer.getvalue()
 
 

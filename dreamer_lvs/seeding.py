@@ -1,7 +1,8 @@
 """Independent random streams of one run, derived from its seed.
 
 Every consumer of randomness in a run (training episode resets, evaluation episodes,
-confirmation episodes, replay sampling, the prefill policy) draws from its own stream,
+confirmation episodes, the final evaluation, replay sampling, the prefill policy) draws
+from its own stream,
 ``numpy.random.SeedSequence([run_seed, stream, index])``. Streams of two run seeds never
 share a value by construction (``seed + k`` offsets would: run seed s + 1's first episode
 would be run seed s's second), and evaluation seeds are a function of the run seed alone,
@@ -12,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-TRAIN_EPISODE, EVALUATION, CONFIRMATION, REPLAY, PREFILL = range(5)
+TRAIN_EPISODE, EVALUATION, CONFIRMATION, REPLAY, PREFILL, FINAL_EVALUATION = range(6)
 
 
 def stream_seed(run_seed: int, stream: int, index: int = 0) -> int:

@@ -40,6 +40,7 @@ from dreamer_lvs.revisit import LATENT_MODES, key_id
 from dreamer_lvs.seeding import (
     CONFIRMATION,
     EVALUATION,
+    FINAL_EVALUATION,
     PREFILL,
     REPLAY,
     TRAIN_EPISODE,
@@ -65,6 +66,7 @@ class Counters:
     solved: bool = False
     cut: int = 0  # training episodes cut by a stop between episode ends (not resumed)
     episode_steps: int = 0  # steps of the episode in progress at the checkpoint
+    final_evaluated: bool = False  # the train.final_episodes evaluation is in evals.jsonl
 
 
 def seed_everything(seed: int) -> None:
@@ -320,6 +322,8 @@ class Trainer:
                     self.speed.add(now, c.env_steps, c.updates)
                     bar.n = c.env_steps
                     bar.set_postfix_str(self._postfix(now), refresh=True)
+            if self.final_due():
+                self._evaluate(start, final=True)
         finally:
             signal.signal(signal.SIGINT, previous)
             c.wall_s += time.perf_counter() - start
@@ -427,13 +431,36 @@ class Trainer:
             return None
         return bool(ret >= self.max_return - 1e-6)
 
-    def _evaluate(self, start: float) -> None:
+    def final_due(self) -> bool:
+        """The final evaluation is due: training reached ``train.steps`` (not stopped early,
+        not stopped solved) and its ``train.final_episodes`` evaluation is not yet logged.
+        A run that reached its steps before it is logged gets it on resume."""
         c, t = self.counters, self.cfg.train
-        seed = stream_seed(self.cfg.seed, EVALUATION, c.evals)
+        return (
+            t.final_episodes > 0
+            and c.env_steps >= t.steps
+            and not c.final_evaluated
+            and not (c.solved and t.solve_at is not None)
+        )
+
+    def _evaluate(self, start: float, final: bool = False) -> None:
+        """A greedy evaluation of ``train.eval_episodes`` episodes, or, ``final``, the
+        final evaluation of ``train.final_episodes`` on a seed stream of its own (the same
+        episodes whenever it runs, and the same for every method at one seed)."""
+        c, t = self.counters, self.cfg.train
+        if final:
+            seed = stream_seed(self.cfg.seed, FINAL_EVALUATION)
+            n = t.final_episodes
+        else:
+            seed = stream_seed(self.cfg.seed, EVALUATION, c.evals)
+            n = t.eval_episodes
         began = time.perf_counter()
-        result = evaluate(self.agent, self.eval_env, t.eval_episodes, seed, self.cfg)
+        result = evaluate(self.agent, self.eval_env, n, seed, self.cfg)
         eval_s = time.perf_counter() - began
-        c.evals += 1
+        if final:
+            c.final_evaluated = True
+        else:
+            c.evals += 1
         episodes = result["episodes"]
         returns = [e["return"] for e in episodes]
         successes = [self._success(r) for r in returns]
@@ -445,6 +472,7 @@ class Trainer:
             "returns": returns,
             "lengths": [e["length"] for e in episodes],
             "eval_s": eval_s,
+            "final": final,
         }
         keys = ("trap_states", "trap", "trap_states_held", "cycle_rate")
         for key in (*keys, "revisit_precision", "revisit_recall"):
@@ -466,7 +494,7 @@ class Trainer:
         if "q_rv" in values:
             q = np.add(values["q_rv"], values["q_lv"])
             record["start_q_max"] = float(q.max())
-        if recording.due(self.cfg.record, c.evals):  # Rerun recording of this evaluation
+        if not final and recording.due(self.cfg.record, c.evals):  # Rerun recording of it
             began = time.perf_counter()
             since = c.env_steps - t.eval_every * self.cfg.record.every
             path = recording.record_evaluation(
@@ -475,7 +503,7 @@ class Trainer:
             record["record_s"] = time.perf_counter() - began
             record["record_bytes"] = path.stat().st_size
         self.last_greedy = record["mean_return"]
-        if t.solve_at is not None and record["mean_return"] >= t.solve_at - 1e-9:
+        if not final and t.solve_at is not None and record["mean_return"] >= t.solve_at - 1e-9:
             self._confirm(record)
         record["wall_s"] = c.wall_s + time.perf_counter() - start
         self.logger.write("evals", record, step=c.env_steps)
@@ -535,6 +563,8 @@ class Trainer:
                 float(np.mean(successes)) if returns and None not in successes else None
             ),
             "final_window_episodes": len(returns),
+            # The train.final_episodes evaluation of the final policy is in the window.
+            "final_evaluated": c.final_evaluated,
             # The mean return of the last final_window training (exploring) episodes.
             "train_mean": float(np.mean(train)) if train else None,
             "env_steps": c.env_steps,

@@ -90,8 +90,8 @@ def test_a_killed_and_resumed_run_logs_and_counts_as_an_uninterrupted_one(tmp_pa
     killed = tmp_path / "killed"
     evaluate = Trainer._evaluate
 
-    def evaluate_and_snapshot(self, start):
-        evaluate(self, start)
+    def evaluate_and_snapshot(self, start, final=False):
+        evaluate(self, start, final)
         if self.counters.evals == 6:  # a kill here: flushed logs past the last checkpoint
             shutil.copytree(self.dir, killed)
 
@@ -114,6 +114,42 @@ def test_a_killed_and_resumed_run_logs_and_counts_as_an_uninterrupted_one(tmp_pa
     assert a == b
     wa, wb = whole.agent.state_dict(), resumed.agent.state_dict()
     assert all(torch.equal(wa[k], wb[k]) for k in wa)
+
+
+def test_the_final_evaluation_holds_the_last_greedy_episodes_and_resumes_alike(tmp_path):
+    from dreamer_lvs.compare import Job, is_finished
+    from dreamer_lvs.logger import read_jsonl
+    from dreamer_lvs.trainer import Trainer
+
+    sets = ["env.obs=vector", "train.method=lvs", "train.steps=200", "train.prefill=100"]
+    sets += ["train.eval_every=100", "record.every=0", "train.threads=1"]
+    cfg = load_config([TINY], [*sets, "train.final_episodes=5", "train.final_window=5"])
+    whole = Trainer(cfg, tmp_path / "whole", progress=False).run()
+    evals = read_jsonl(tmp_path / "whole" / "evals.jsonl")
+    assert [(e["env_step"], e["final"], len(e["returns"])) for e in evals] == [
+        (100, False, 2),
+        (200, False, 2),
+        (200, True, 5),
+    ]  # the periodic evaluations keep their schedule; the final one comes last
+    assert whole["final_evaluated"] and whole["final_window_episodes"] == 5
+    assert whole["final_return"] == pytest.approx(np.mean(evals[-1]["returns"]))
+
+    # A run that reached its steps without it gets it on resume, and only it: the same
+    # episodes as the run above, no more training.
+    early = tmp_path / "early"
+    old = load_config([TINY], [*sets, "train.final_episodes=0", "train.final_window=5"])
+    before = Trainer(old, early, progress=False).run()
+    assert not before["final_evaluated"]
+    job = Job("cliff", "dreamer", "lvs", 1.0, cfg.seed, cfg, early)
+    assert not is_finished(job)
+    after = Trainer(cfg, early, resume=True, progress=False).run()
+    assert is_finished(job)
+    assert (after["env_steps"], after["updates"]) == (before["env_steps"], before["updates"])
+    timing = ("eval_s", "wall_s")
+    rows = [read_jsonl(d / "evals.jsonl") for d in (tmp_path / "whole", early)]
+    rows = [[{k: v for k, v in r.items() if k not in timing} for r in x] for x in rows]
+    assert rows[0] == rows[1]
+    assert after["final_return"] == whole["final_return"]
 
 
 def dataclasses_asdict(counters) -> dict:

@@ -48,8 +48,8 @@ lvs:
   revisit: code
   source: replay
   threshold: 0.0
-  horizon: 0
-  starts: 512
+  horizon: 10
+  starts: 32
   bootstrap_revisit: true
   lv_margin: 0
   lv_prior: 0.1
@@ -75,6 +75,7 @@ train:
   eval_every: 500
   eval_episodes: 10
   final_window: 100
+  final_episodes: 100
   solve_at: null
   confirm_episodes: 100
   checkpoint_every: 500

@@ -75,6 +75,7 @@ train:
   eval_every: 500
   eval_episodes: 10
   final_window: 100
+  final_episodes: 100
   solve_at: null
   confirm_episodes: 100
   checkpoint_every: 500
