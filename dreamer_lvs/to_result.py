@@ -114,7 +114,7 @@ def train_seed(job: Job, started: float) -> dict[str, Any]:
         deadline = started + job.limit_s
         trainer = Trainer(cfg, run_dir, progress=False, deadline=deadline)
         results = trainer.run()
-        keys = ("env_step", "update", "mean_return", "confirm_mean", "wall_s", "eval_s")
+        keys = ("env_step", "update", "final", "mean_return", "confirm_mean", "wall_s", "eval_s")
         evals = [{k: e[k] for k in keys if k in e} for e in _read_evals(run_dir)]
     confirmations = results["confirmations"]
     return {

@@ -66,7 +66,7 @@ class Counters:
     solved: bool = False
     cut: int = 0  # training episodes cut by a stop between episode ends (not resumed)
     episode_steps: int = 0  # steps of the episode in progress at the checkpoint
-    final_evaluated: bool = False  # the train.final_episodes evaluation is in evals.jsonl
+    final_step: int = 0  # env step of the last final evaluation logged (0 = none)
 
 
 def seed_everything(seed: int) -> None:
@@ -433,13 +433,14 @@ class Trainer:
 
     def final_due(self) -> bool:
         """The final evaluation is due: training reached ``train.steps`` (not stopped early,
-        not stopped solved) and its ``train.final_episodes`` evaluation is not yet logged.
-        A run that reached its steps before it is logged gets it on resume."""
+        not stopped solved) and its ``train.final_episodes`` evaluation at this step is not
+        yet logged. A run that reached its steps without one gets it on resume; a run
+        resumed to more steps gets a new one there."""
         c, t = self.counters, self.cfg.train
         return (
             t.final_episodes > 0
             and c.env_steps >= t.steps
-            and not c.final_evaluated
+            and c.final_step != c.env_steps
             and not (c.solved and t.solve_at is not None)
         )
 
@@ -458,7 +459,7 @@ class Trainer:
         result = evaluate(self.agent, self.eval_env, n, seed, self.cfg)
         eval_s = time.perf_counter() - began
         if final:
-            c.final_evaluated = True
+            c.final_step = c.env_steps
         else:
             c.evals += 1
         episodes = result["episodes"]
@@ -564,7 +565,7 @@ class Trainer:
             ),
             "final_window_episodes": len(returns),
             # The train.final_episodes evaluation of the final policy is in the window.
-            "final_evaluated": c.final_evaluated,
+            "final_evaluated": c.final_step == c.env_steps,
             # The mean return of the last final_window training (exploring) episodes.
             "train_mean": float(np.mean(train)) if train else None,
             "env_steps": c.env_steps,

@@ -296,8 +296,9 @@ def test_local_backend_then_resume(run_cli, local_run):
     assert (dreamer / "marker").exists()
     counters = load_checkpoint(dreamer / "checkpoint.pt")["counters"]
     assert counters["env_steps"] == 90 and counters["updates"] > updates
-    steps = [e["env_step"] for e in read_jsonl(dreamer / "evals.jsonl")]
-    assert steps == [30, 60, 90]
+    steps = [(e["env_step"], e["final"]) for e in read_jsonl(dreamer / "evals.jsonl")]
+    # the 60-step run's final evaluation stays; the resumed run ends on one at 90
+    assert steps == [(30, False), (60, False), (60, True), (90, False), (90, True)]
     data = json.loads((out / "report.json").read_text())
     assert [(r["method"], r["seeds"], r["failed"]) for r in data["table"]] == [
         ("dreamer", 1, 0),
@@ -312,7 +313,7 @@ def test_local_backend_then_resume(run_cli, local_run):
     warning = "warning: cliff/dreamer/gamma1/seed0 has no checkpoint: its 90 env steps are redone"
     assert err.count("warning:") == 1 and warning in err  # --quiet: no other line; lvs resumed
     assert not (dreamer / "marker").exists()  # cleared, then run from step 0
-    steps = [e["env_step"] for e in read_jsonl(dreamer / "evals.jsonl")]
+    steps = [e["env_step"] for e in read_jsonl(dreamer / "evals.jsonl") if not e["final"]]
     assert steps == [30, 60, 90, 120]
 
 

@@ -84,7 +84,8 @@ def test_training_writes_one_recording_per_evaluation(lvs_run):
     files = sorted((lvs_run / "recordings").glob("*.rrd"))
     assert [f.name for f in files] == ["eval-00000060.rrd", "eval-00000120.rrd"]
     evals = read_jsonl(lvs_run / "evals.jsonl")
-    for e, f in zip(evals, files, strict=True):
+    assert evals[-1]["final"] and "record_bytes" not in evals[-1]  # the final one: none
+    for e, f in zip(evals[:-1], files, strict=True):
         assert e["record_bytes"] == f.stat().st_size and e["record_s"] > 0
     assert not list((lvs_run / "recordings").glob(".*tmp"))  # atomic: no temp files left
 

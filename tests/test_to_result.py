@@ -105,7 +105,13 @@ def test_unreachable_threshold_trains_to_the_budget(run_cli, tmp_path):
     for r in results:
         assert r["solved"] is False and r["confirm_mean"] is None
         assert r["stopped_by"] == "steps" and r["env_steps"] == 120
-        assert [e["env_step"] for e in r["evals"]] == [40, 80, 120]
+        # the periodic evaluations, then the final one at the budget
+        assert [(e["env_step"], e["final"]) for e in r["evals"]] == [
+            (40, False),
+            (80, False),
+            (120, False),
+            (120, True),
+        ]
     assert "0/2 solved, median wall -" in stdout
     assert "| cliff | lvs | 1 | no |" in stdout
 

@@ -59,7 +59,8 @@ def test_tiny_pixel_run_writes_a_complete_run_folder(run_cli, tmp_path):
     )  # 1 per step (32 / (4 * 8)) from step 40 on
     assert results["completed"] and results["nonfinite_updates"] == 0
     evals = read_jsonl(run_dir / "evals.jsonl")
-    assert [e["env_step"] for e in evals] == [60, 120] and len(evals[0]["returns"]) == 2
+    assert [(e["env_step"], e["final"]) for e in evals] == [(60, False), (120, False), (120, True)]
+    assert [len(e["returns"]) for e in evals] == [2, 2, 4]  # tiny: train.final_episodes=4
     metrics = read_jsonl(run_dir / "metrics.jsonl")
     assert metrics[-1]["env_step"] == 120 and "loss/image" in metrics[-1]
     episodes = read_jsonl(run_dir / "episodes.jsonl")
