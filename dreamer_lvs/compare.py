@@ -224,11 +224,10 @@ def is_finished(job: Job) -> bool:
     if not results or not results.get("completed"):
         return False
     if job.family == "dreamer":
-        t = job.cfg.train
-        final_due = t.final_episodes > 0 and not (results.get("solved") and t.solve_at is not None)
-        # A run from before the final evaluation resumes to run it (and nothing else).
-        return results.get("env_steps", 0) >= t.steps and not (
-            final_due and not results.get("final_evaluated")
+        steps = results.get("env_steps", 0)
+        # A run without its final evaluation resumes to run it (and nothing else).
+        return steps >= job.cfg.train.steps and not job.cfg.train.final_evaluation_due(
+            steps, bool(results.get("solved")), bool(results.get("final_evaluated"))
         )
     return True
 

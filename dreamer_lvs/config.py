@@ -389,6 +389,18 @@ class TrainConfig:
             self.device,
         )
 
+    def final_evaluation_due(self, env_steps: int, solved: bool, evaluated: bool) -> bool:
+        """A run at ``env_steps`` owes its ``final_episodes`` evaluation: it reached
+        ``steps``, was not stopped solved (``solve_at``), and has none at this step
+        (``evaluated``). Read by the trainer (its counters) and by ``compare`` (a run's
+        ``results.json``), so a finished run without one resumes to run it."""
+        return (
+            self.final_episodes > 0
+            and env_steps >= self.steps
+            and not evaluated
+            and not (solved and self.solve_at is not None)
+        )
+
 
 @dataclass(frozen=True)
 class RecordConfig:

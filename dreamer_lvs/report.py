@@ -644,7 +644,7 @@ def evals_csv(out: str | Path) -> str:
         except (KeyError, TypeError, ValueError):
             continue
         for e in read_jsonl(run_dir / "evals.jsonl"):
-            writer.writerow({"final": False, **e, **who})  # rows before final evaluations
+            writer.writerow({"final": False, **e, **who})  # rows without the key: periodic
     return buffer.getvalue()
 
 

@@ -432,16 +432,11 @@ class Trainer:
         return bool(ret >= self.max_return - 1e-6)
 
     def final_due(self) -> bool:
-        """The final evaluation is due: training reached ``train.steps`` (not stopped early,
-        not stopped solved) and its ``train.final_episodes`` evaluation at this step is not
-        yet logged. A run that reached its steps without one gets it on resume; a run
-        resumed to more steps gets a new one there."""
-        c, t = self.counters, self.cfg.train
-        return (
-            t.final_episodes > 0
-            and c.env_steps >= t.steps
-            and c.final_step != c.env_steps
-            and not (c.solved and t.solve_at is not None)
+        """The final evaluation is due (``TrainConfig.final_evaluation_due``); keyed by its
+        env step, so a run resumed to more steps gets a new one there."""
+        c = self.counters
+        return self.cfg.train.final_evaluation_due(
+            c.env_steps, c.solved, c.final_step == c.env_steps
         )
 
     def _evaluate(self, start: float, final: bool = False) -> None:
