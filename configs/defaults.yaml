@@ -12,6 +12,8 @@ env:  # The environment.
   layout: null              # ASCII map text, or a path to a file holding one; null = the world's default.
   slip_prob: 0.4            # Probability of a random move inside slip cells.
   horizon: null             # Episode step limit; null = the world's registered default.
+  camera: null              # youBot's camera: overhead (the whole room from above) or onboard (the robot's own forward view, the paper's); null = the world's default (overhead).
+  control: null             # Jaco's arm control: continuous (each action displaces the grip target, reached through the joints with contacts, the paper's) or lattice (the hand placed on 0.1 m cells by inverse kinematics); null = the world's default (continuous).
 
 tabular:  # The tabular Monte Carlo agent.
   lr: 0.05                  # Constant step size of the Monte Carlo update.
@@ -74,6 +76,7 @@ train:  # The Dreamer training loop.
   size: world               # Size preset applied (configs/size/*.yaml), for the record; world = the world preset's own dimensions.
   steps: 40000              # Environment steps to train for.
   prefill: 1000             # Uniformly random environment steps before training starts.
+  prefill_hold: 1.0         # Mean number of steps a random prefill action is held (geometric, drawn anew at every episode start): 1 = a new uniform action every step, DreamerV3's prefill.
   batch: 16                 # Sequences per batch B.
   length: 64                # Sequence length T.
   train_ratio: 512.0        # Replayed steps per environment step; updates per step = ratio / (B * T).

@@ -56,6 +56,14 @@ def _section(cls: type, doc: str) -> Any:
 # --------------------------------------------------------------------------- schema
 
 
+WORLD_OPTIONS: dict[str, tuple[str, ...]] = {
+    "camera": ("overhead", "onboard"),
+    "control": ("continuous", "lattice"),
+}
+"""World-specific ``env`` keys and their values; ``envs.make_env`` passes a key that is
+set to the worlds whose constructor takes it."""
+
+
 @dataclass(frozen=True)
 class EnvConfig:
     """The environment."""
@@ -68,11 +76,30 @@ class EnvConfig:
     )
     slip_prob: float = _opt(0.4, "Probability of a random move inside slip cells.")
     horizon: int | None = _opt(None, "Episode step limit; null = the world's registered default.")
+    camera: str | None = _opt(
+        None,
+        "youBot's camera: overhead (the whole room from above) or onboard (the robot's own "
+        "forward view, the paper's); null = the world's default (overhead).",
+    )
+    control: str | None = _opt(
+        None,
+        "Jaco's arm control: continuous (each action displaces the grip target, reached "
+        "through the joints with contacts, the paper's) or lattice (the hand placed on "
+        "0.1 m cells by inverse kinematics); null = the world's default (continuous).",
+    )
 
     def __post_init__(self):
         _require(
             self.obs in ("vector", "pixels"), "env.obs", "must be 'vector' or 'pixels'", self.obs
         )
+        for key, choices in WORLD_OPTIONS.items():
+            value = getattr(self, key)
+            _require(
+                value is None or value in choices,
+                f"env.{key}",
+                f"must be one of {', '.join(choices)} or null",
+                value,
+            )
         _require(self.image_size >= 8, "env.image_size", "must be >= 8", self.image_size)
         _require(
             0.0 <= self.slip_prob <= 1.0, "env.slip_prob", "must lie in [0, 1]", self.slip_prob
@@ -320,6 +347,11 @@ class TrainConfig:
     )
     steps: int = _opt(40000, "Environment steps to train for.")
     prefill: int = _opt(1000, "Uniformly random environment steps before training starts.")
+    prefill_hold: float = _opt(
+        1.0,
+        "Mean number of steps a random prefill action is held (geometric, drawn anew at "
+        "every episode start): 1 = a new uniform action every step, DreamerV3's prefill.",
+    )
     batch: int = _opt(16, "Sequences per batch B.")
     length: int = _opt(64, "Sequence length T.")
     train_ratio: float = _opt(
@@ -376,6 +408,7 @@ class TrainConfig:
         for key in ("prefill", "eval_episodes", "final_episodes", "threads", "recent_steps"):
             _require(getattr(self, key) >= 0, f"train.{key}", "must be >= 0", getattr(self, key))
         _require(self.train_ratio > 0, "train.train_ratio", "must be positive", self.train_ratio)
+        _require(self.prefill_hold >= 1, "train.prefill_hold", "must be >= 1", self.prefill_hold)
         _require(
             self.precision in ("auto", "fp32", "bf16"),
             "train.precision",

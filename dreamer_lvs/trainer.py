@@ -350,17 +350,14 @@ class Trainer:
         self.carry = self.agent.initial_carry()
         self.fresh = True  # the next actor call starts from the initial model state
         self.episode_return, self.episode_length = 0.0, 0
+        self.held_steps = 0  # the prefill's held action (see _prefill_action) ends here
 
     def _collect_step(self) -> None:
         """Act (uniformly at random during prefill), step the world, record the step."""
         agent, c = self.agent, self.counters
         self.replay.add(self.step)
         if c.env_steps < self.cfg.train.prefill:
-            space = self.env.action_space
-            if agent.discrete:
-                action = int(self.rng.integers(space.n))
-            else:
-                action = self.rng.uniform(space.low, space.high).astype(np.float32)
+            action = self._prefill_action()
             model_action = agent.model_action(action)
             self.fresh = True
         else:
@@ -384,6 +381,21 @@ class Trainer:
             self.last_return = self.episode_return
             self._log_episode(self.episode_return, self.episode_length, terminated)
             self._reset()
+
+    def _prefill_action(self):
+        """A uniformly random action, held for a geometric number of steps of mean
+        ``train.prefill_hold`` (1: a new one every step). The hold restarts with every
+        episode, so a checkpoint at an episode end carries no hold state."""
+        if self.held_steps <= 0:
+            space = self.env.action_space
+            if self.agent.discrete:
+                self.held_action = int(self.rng.integers(space.n))
+            else:
+                self.held_action = self.rng.uniform(space.low, space.high).astype(np.float32)
+            hold = self.cfg.train.prefill_hold
+            self.held_steps = int(self.rng.geometric(1.0 / hold)) if hold > 1 else 1
+        self.held_steps -= 1
+        return self.held_action
 
     def _postfix(self, now: float) -> str:
         """Live rates over the last minute, the last greedy return and an ETA from the

@@ -331,3 +331,19 @@ def test_describe_covers_every_leaf_with_help():
     assert all(help_text for _, _, help_text in rows.values())
     assert rows["env.horizon"][:2] == ("int | None", None)
     assert rows["tabular.lr"][:2] == ("float", 0.05)
+
+
+def test_world_options_reach_the_worlds_that_take_them():
+    from dreamer_lvs.envs import make_env
+
+    cfg = load_config([], ["env.name=youbot", "env.camera=onboard"])
+    env = make_env(cfg)
+    assert env.unwrapped.camera == "onboard"
+    env.close()
+    default = make_env(load_config([], ["env.name=youbot"]))
+    assert default.unwrapped.camera == "overhead"  # null: the world's own default
+    default.close()
+    with pytest.raises(ValueError, match="env.camera does not apply to the world 'cliff'"):
+        make_env(load_config([], ["env.camera=onboard"]))
+    with pytest.raises(ConfigError, match="env.control"):
+        load_config([], ["env.control=joints"])

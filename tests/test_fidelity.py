@@ -208,3 +208,35 @@ def test_prior_heads_train_reward_and_continue_on_the_prior_features():
     agent, both = losses(1.0, drawn_head=True)
     (grad,) = torch.autograd.grad(both["reward_prior"], agent.wm.rssm.img_out[-1].weight)
     assert grad.abs().sum() > 0  # the prior learns to predict the reward
+
+
+def test_prefill_actions_are_held_for_a_geometric_number_of_steps(tmp_path):
+    from dreamer_lvs.seeding import PREFILL, stream_rng
+    from dreamer_lvs.trainer import Trainer
+
+    def actions(hold: float, n: int, reset_every: int = 0) -> list[int]:
+        sets = ["env.obs=vector", f"train.prefill_hold={hold}", "record.every=0"]
+        trainer = Trainer(load_config([TINY], sets), tmp_path / f"hold{hold}", progress=False)
+        trainer._reset()
+        out = []
+        for k in range(n):
+            if reset_every and k % reset_every == 0:
+                trainer._reset()
+            out.append(int(trainer._prefill_action()))
+        trainer.env.close()
+        trainer.eval_env.close()
+        return out
+
+    # hold 1 is DreamerV3's uniform prefill, draw for draw.
+    uniform = stream_rng(0, PREFILL).integers(4, size=300).tolist()
+    assert actions(1, 300) == uniform
+    # hold 8: runs of one action, of mean length 8 (two runs of the same action in a row
+    # merge, so the mean of what is seen is 8 / (1 - 1/4) for 4 actions).
+    held = np.array(actions(8, 40000))
+    changes = np.count_nonzero(np.diff(held)) + 1
+    assert len(held) / changes == pytest.approx(8 / 0.75, rel=0.05)
+    assert np.bincount(held, minlength=4) / len(held) == pytest.approx([0.25] * 4, abs=0.04)
+    # Every episode starts a new draw: a hold never carries across an episode start.
+    held = np.array(actions(1000, 200, reset_every=10)).reshape(20, 10)
+    assert all(len(set(row)) == 1 for row in held)  # mean hold 1000: each episode one action
+    assert len({row[0] for row in held}) > 1  # but each episode its own

@@ -20,7 +20,10 @@ behavior:
   critic_lr: 1.0e-3
 
 train:
-  steps: 60000        # budget
+  steps: 20000        # budget: LVS solved at 10,000-16,000 steps with this prefill
+  prefill: 5000       # with 1,000 no training episode ever reached the target (0 of 47)
+  prefill_hold: 16    # random prefill actions held 16 steps on average: 16 of 100 such
+                      # episodes reach the target, 0 of 100 with a new action every step
   batch: 8
   length: 16
   train_ratio: 128    # 1 update per env step after prefill
