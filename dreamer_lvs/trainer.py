@@ -35,6 +35,7 @@ from dreamer_lvs.envs import make_env
 from dreamer_lvs.evaluation import evaluate, run_episodes
 from dreamer_lvs.io import atomic_write_json, atomic_write_text
 from dreamer_lvs.logger import RunLogger, read_jsonl
+from dreamer_lvs.prefill import HeldRandomActions
 from dreamer_lvs.replay import Replay
 from dreamer_lvs.revisit import LATENT_MODES, key_id
 from dreamer_lvs.seeding import (
@@ -175,6 +176,7 @@ class Trainer:
             recent_steps=t.recent_steps,
         )
         self.rng = stream_rng(cfg.seed, PREFILL)
+        self.prefill_policy = HeldRandomActions(self.env.action_space, self.rng, t.prefill_hold)
         self.counters = Counters()
         self.max_return = world_max_return(cfg.env.name)
         self.last_return = math.nan
@@ -350,14 +352,14 @@ class Trainer:
         self.carry = self.agent.initial_carry()
         self.fresh = True  # the next actor call starts from the initial model state
         self.episode_return, self.episode_length = 0.0, 0
-        self.held_steps = 0  # the prefill's held action (see _prefill_action) ends here
+        self.prefill_policy.reset()  # a held prefill action ends with its episode
 
     def _collect_step(self) -> None:
         """Act (uniformly at random during prefill), step the world, record the step."""
         agent, c = self.agent, self.counters
         self.replay.add(self.step)
         if c.env_steps < self.cfg.train.prefill:
-            action = self._prefill_action()
+            action = self.prefill_policy()
             model_action = agent.model_action(action)
             self.fresh = True
         else:
@@ -381,21 +383,6 @@ class Trainer:
             self.last_return = self.episode_return
             self._log_episode(self.episode_return, self.episode_length, terminated)
             self._reset()
-
-    def _prefill_action(self):
-        """A uniformly random action, held for a geometric number of steps of mean
-        ``train.prefill_hold`` (1: a new one every step). The hold restarts with every
-        episode, so a checkpoint at an episode end carries no hold state."""
-        if self.held_steps <= 0:
-            space = self.env.action_space
-            if self.agent.discrete:
-                self.held_action = int(self.rng.integers(space.n))
-            else:
-                self.held_action = self.rng.uniform(space.low, space.high).astype(np.float32)
-            hold = self.cfg.train.prefill_hold
-            self.held_steps = int(self.rng.geometric(1.0 / hold)) if hold > 1 else 1
-        self.held_steps -= 1
-        return self.held_action
 
     def _postfix(self, now: float) -> str:
         """Live rates over the last minute, the last greedy return and an ETA from the

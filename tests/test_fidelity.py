@@ -210,33 +210,60 @@ def test_prior_heads_train_reward_and_continue_on_the_prior_features():
     assert grad.abs().sum() > 0  # the prior learns to predict the reward
 
 
-def test_prefill_actions_are_held_for_a_geometric_number_of_steps(tmp_path):
+def test_prefill_actions_are_held_for_a_geometric_number_of_steps():
+    import gymnasium as gym
+
+    from dreamer_lvs.prefill import HeldRandomActions
     from dreamer_lvs.seeding import PREFILL, stream_rng
-    from dreamer_lvs.trainer import Trainer
 
     def actions(hold: float, n: int, reset_every: int = 0) -> list[int]:
-        sets = ["env.obs=vector", f"train.prefill_hold={hold}", "record.every=0"]
-        trainer = Trainer(load_config([TINY], sets), tmp_path / f"hold{hold}", progress=False)
-        trainer._reset()
+        policy = HeldRandomActions(gym.spaces.Discrete(4), stream_rng(0, PREFILL), hold)
         out = []
         for k in range(n):
             if reset_every and k % reset_every == 0:
-                trainer._reset()
-            out.append(int(trainer._prefill_action()))
-        trainer.env.close()
-        trainer.eval_env.close()
+                policy.reset()
+            out.append(policy())
         return out
 
     # hold 1 is DreamerV3's uniform prefill, draw for draw.
-    uniform = stream_rng(0, PREFILL).integers(4, size=300).tolist()
-    assert actions(1, 300) == uniform
+    assert actions(1, 300) == stream_rng(0, PREFILL).integers(4, size=300).tolist()
     # hold 8: runs of one action, of mean length 8 (two runs of the same action in a row
     # merge, so the mean of what is seen is 8 / (1 - 1/4) for 4 actions).
     held = np.array(actions(8, 40000))
     changes = np.count_nonzero(np.diff(held)) + 1
     assert len(held) / changes == pytest.approx(8 / 0.75, rel=0.05)
     assert np.bincount(held, minlength=4) / len(held) == pytest.approx([0.25] * 4, abs=0.04)
-    # Every episode starts a new draw: a hold never carries across an episode start.
+    # A reset (every episode start) ends the hold.
     held = np.array(actions(1000, 200, reset_every=10)).reshape(20, 10)
     assert all(len(set(row)) == 1 for row in held)  # mean hold 1000: each episode one action
     assert len({row[0] for row in held}) > 1  # but each episode its own
+    box = HeldRandomActions(gym.spaces.Box(-1.0, 1.0, (2,)), stream_rng(0, PREFILL), 4)
+    drawn = np.array([box() for _ in range(400)])
+    assert drawn.dtype == np.float32 and np.abs(drawn).max() <= 1.0
+    assert 50 < len(np.unique(drawn[:, 0])) < 200  # about 400 / 4 distinct actions
+    with pytest.raises(ValueError, match="hold must be >= 1"):
+        HeldRandomActions(gym.spaces.Discrete(4), stream_rng(0, PREFILL), 0.5)
+
+
+def test_the_trainer_prefills_with_held_actions_restarted_each_episode(tmp_path):
+    from dreamer_lvs.trainer import Trainer
+
+    sets = ["env.obs=vector", "train.prefill_hold=1000", "train.prefill=300", "train.steps=300"]
+    sets += ["record.every=0", "train.threads=1", "train.eval_episodes=0"]
+    trainer = Trainer(load_config([TINY], sets), tmp_path / "run", progress=False)
+    taken: list[list[int]] = [[]]
+    step, reset = trainer.env.step, trainer.env.reset
+
+    def record_step(action):
+        taken[-1].append(int(action))
+        return step(action)
+
+    def record_reset(**kwargs):
+        taken.append([])
+        return reset(**kwargs)
+
+    trainer.env.step, trainer.env.reset = record_step, record_reset
+    trainer.run()
+    episodes = [a for a in taken if a]
+    assert sum(map(len, episodes)) == 300 and len(episodes) > 2
+    assert all(len(set(a)) == 1 for a in episodes)  # a mean hold of 1,000: one action each
