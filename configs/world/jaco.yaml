@@ -5,8 +5,9 @@ env:
   name: jaco
   image_size: 64      # the cube and grip at 64 x 64 (at 32 the cube is 2 px)
 
-model:                # the Cliff preset's networks and rates: LVS solved 3/3 seeds in 85-90 s
-                      # (2,000 env steps; docs/performance.md)
+model:                # the Cliff preset's networks and rates: LVS solved 3/3 seeds of the
+                      # lattice variant (env.control=lattice) in 85-90 s (2,000 env steps;
+                      # docs/performance.md)
   deter: 64
   hidden: 64
   units: 64
@@ -27,7 +28,7 @@ train:
   eval_every: 1000    # 20 greedy episodes of up to 100 steps: 0.7% of the wall
 
 lvs:
-  revisit: code        # precision 1.000, recall 1.000 (48 true pairs) after 2,500 steps
+  revisit: code        # lattice: precision 1.000, recall 1.000 (48 true pairs) after 2,500 steps
   threshold: 0.0
   starts: 32          # imagination (lvs.source=imagination) from 32 of the 128 states:
                       # 42.8 ms CPU per update against 66.6 with all 128 (35.2 from replay)
