@@ -10,6 +10,7 @@ import json
 import multiprocessing as mp
 import os
 import shutil
+import signal
 import sys
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
@@ -911,6 +912,10 @@ def build_parser() -> Parser:
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    # A shell without job control starts `cmd &` with SIGINT ignored, and Python then
+    # keeps it ignored: `kill -INT` would not stop a comparison run that way.
+    if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
         return args.func(args)
     except (UsageError, ConfigError, CheckpointError, ValueError, OSError) as err:

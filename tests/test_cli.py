@@ -344,3 +344,17 @@ def test_bench_of_a_size_from_the_package(run_cli):
     assert code == 0, err
     row = json.loads(out)
     assert row["size"] == "tiny" and row["updates_per_s"] > 0 and row["flops_per_update"] > 0
+
+
+def test_a_command_started_with_sigint_ignored_can_still_be_interrupted(capsys):
+    import signal
+
+    from dreamer_lvs import cli
+
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)  # as `cmd &` in a script
+    try:
+        assert cli.main(["envs"]) == 0
+        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    capsys.readouterr()
