@@ -12,6 +12,8 @@ $B --env youbot --method lvs --seeds 1 --first-seed 1 --limit 3600 --set train.e
 # youBot with its preset (exploration 0.3 -> 0.05 over 30,000 env steps)
 $B --env youbot --method lvs --seeds 1 --limit 1500 --out youbot-lvs-0.json
 dreamer-lvs bench --to-result --jobs 2 --threads 1 --env youbot --method lvs --seeds 2 --first-seed 1 --limit 1200 --out youbot-lvs-12.json
+# youBot seen from its own onboard camera, the paper's variant (env.camera=onboard)
+$B --env youbot --method lvs --seeds 1 --limit 1800 --set env.camera=onboard --out youbot-onboard-lvs.json
 $B --env doom --method lvs --seeds 1 --limit 900 --out doom-lvs.json
 $B --env jaco --method lvs --seeds 1 --limit 900 --out jaco-lvs-0.json
 $B --env jaco --method lvs --seeds 2 --first-seed 1 --limit 900 --out jaco-lvs-12.json
