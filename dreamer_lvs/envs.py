@@ -9,9 +9,6 @@ The trainer then records a timeout as a termination for ``ta``.
 
 from __future__ import annotations
 
-import importlib
-import inspect
-
 import gymnasium as gym
 import numpy as np
 
@@ -95,12 +92,6 @@ class TimeAware(gym.ObservationWrapper):
         return np.append(observation, np.float32(fraction)).astype(np.float32)
 
 
-def world_arguments(world: worlds.WorldSpec) -> frozenset[str]:
-    """The keyword arguments the world's constructor takes."""
-    module, _, name = world.entry_point.partition(":")
-    return frozenset(inspect.signature(getattr(importlib.import_module(module), name)).parameters)
-
-
 def make_env(cfg, obs: str | None = None) -> gym.Env:
     """The configured world; ``obs`` overrides ``cfg.env.obs`` (tabular agents use vectors).
 
@@ -117,9 +108,8 @@ def make_env(cfg, obs: str | None = None) -> gym.Env:
         if env_cfg.layout is not None:
             kwargs["layout"] = env_cfg.layout
     for key in WORLD_OPTIONS:
-        value = getattr(env_cfg, key)
-        if value is not None:
-            if key not in world_arguments(world):
+        if (value := getattr(env_cfg, key)) is not None:
+            if key not in worlds.constructor_arguments(world.id):
                 raise ValueError(f"env.{key} does not apply to the world '{world.short}'")
             kwargs[key] = value
     env = worlds.make(env_cfg.name, **kwargs)

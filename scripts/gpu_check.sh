@@ -12,17 +12,7 @@
 set -uo pipefail
 out=${1:?usage: bash scripts/gpu_check.sh OUT_DIR}
 mkdir -p "$out"
-py=${PYTHON:-python3}
-export PYTHONUNBUFFERED=1 MUJOCO_GL=egl MPLBACKEND=Agg HOME="${TMPDIR:-/tmp}/gpu-check-home"
-mkdir -p "$HOME"
-site="${TMPDIR:-/tmp}/gpu-check-site"
-if compgen -G ".whl/*.whl" > /dev/null; then
-    "$py" -m pip install -q --no-index --no-deps --no-compile --no-cache-dir --upgrade \
-        --target "$site" .whl/*.whl
-    export PYTHONPATH="$site:$PWD"
-else
-    export PYTHONPATH="$PWD"
-fi
+. "$(dirname "$0")/gpu_env.sh" gpu-check
 cli=("$py" -m dreamer_lvs.cli)
 # A dry run of the plumbing where there is no GPU:
 #   DEVICE=cpu SIZES=tiny SEEDS=1 LIMIT=20 bash scripts/gpu_check.sh /tmp/gpu-check

@@ -12,21 +12,12 @@
 # about 130 MB with vizdoom (39 MB) and dm-control (56 MB), so a tool that carries at most
 # 64 MiB to the GPU machine needs them there already, or WORLDS without doom and jaco.
 # A dry run of the plumbing where there is no GPU:
-#   DEVICE=cpu SEEDS=1 STEPS=300 LIMIT=60 JOBS=2 bash scripts/gpu_grid.sh /tmp/gpu-grid
+#   DEVICE=cpu SEEDS=1 STEPS=1200 LIMIT=75 JOBS=2 WORLDS="jaco youbot" \
+#       bash scripts/gpu_grid.sh /tmp/gpu-grid
 set -uo pipefail
 out=${1:?usage: bash scripts/gpu_grid.sh OUT_DIR}
 mkdir -p "$out"
-py=${PYTHON:-python3}
-export PYTHONUNBUFFERED=1 MUJOCO_GL=egl MPLBACKEND=Agg HOME="${TMPDIR:-/tmp}/gpu-grid-home"
-mkdir -p "$HOME"
-site="${TMPDIR:-/tmp}/gpu-grid-site"
-if compgen -G ".whl/*.whl" > /dev/null; then
-    "$py" -m pip install -q --no-index --no-deps --no-compile --no-cache-dir --upgrade \
-        --target "$site" .whl/*.whl
-    export PYTHONPATH="$site:$PWD"
-else
-    export PYTHONPATH="$PWD"
-fi
+. "$(dirname "$0")/gpu_env.sh" gpu-grid
 device=${DEVICE:-cuda}
 seeds=${SEEDS:-1}
 limit=${LIMIT:-420}  # seconds of training before the SIGINT; the report and copy follow

@@ -6,6 +6,7 @@
 from __future__ import annotations
 
 import importlib
+import inspect
 from dataclasses import dataclass
 
 import gymnasium as gym
@@ -120,6 +121,11 @@ def _spec_of(env: gym.Env) -> WorldSpec | None:
 def _load(entry_point: str):
     module, _, name = entry_point.partition(":")
     return getattr(importlib.import_module(module), name)
+
+
+def constructor_arguments(name: str) -> frozenset[str]:
+    """The keyword arguments of the constructor of the world ``name`` (short name or id)."""
+    return frozenset(inspect.signature(_load(spec(name).entry_point)).parameters)
 
 
 def top_down_map(env: gym.Env) -> WorldMap:
