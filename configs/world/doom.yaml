@@ -32,5 +32,7 @@ train:
 lvs:
   revisit: distance    # precision 0.976, recall 0.857 after 3,000 steps; code at 0: 0.921 and
   threshold: 0.1      # 0.854 (docs/results.md, "Revisit detection on the five worlds")
+                      # On the final greedy policies of seeds 1-2 at 20,000 steps (both in a
+                      # cycle): recall 0.21 and 0.41 (docs/results.md, "ViZDoom")
   starts: 32          # imagination (lvs.source=imagination) from 32 of the 128 states:
                       # 42.8 ms CPU per update against 66.6 with all 128 (35.2 from replay)
