@@ -18,7 +18,7 @@
 # 64 MiB to the GPU machine needs them there already, or WORLDS without doom and jaco.
 # STEPS overrides every world's budget; WORLDS picks from "doom jaco youbot doom-oracle".
 # A dry run of the plumbing where there is no GPU:
-#   DEVICE=cpu SEEDS=1 STEPS=1200 LIMIT=75 WORLDS="jaco youbot" \
+#   DEVICE=cpu SEEDS=1 STEPS=3000 LIMIT=60 WORLDS="youbot" \
 #       bash scripts/gpu_grid.sh /tmp/gpu-grid
 set -uo pipefail
 out=${1:?usage: bash scripts/gpu_grid.sh OUT_DIR}
