@@ -30,11 +30,11 @@ limit=${LIMIT:-420}  # seconds of training before the SIGINT; the report and cop
 read -r -a worlds <<< "${WORLDS:-doom jaco youbot doom-oracle}"
 { nvidia-smi --query-gpu=name,memory.total,driver_version --format=csv; nproc; } \
     > "$out/machine.txt" 2>&1
-four=(--methods dreamer ta lvs lvs-off)
-declare -A args=(
-    [doom]="--env doom ${four[*]} --steps ${STEPS:-20000}"
-    [jaco]="--env jaco ${four[*]} --steps ${STEPS:-5000}"
-    [youbot]="--env youbot ${four[*]} --steps ${STEPS:-8000} --set env.camera=onboard"
+four="--methods dreamer ta lvs lvs-off"
+declare -A args=(  # one compare's arguments per world, split on spaces
+    [doom]="--env doom $four --steps ${STEPS:-20000}"
+    [jaco]="--env jaco $four --steps ${STEPS:-5000}"
+    [youbot]="--env youbot $four --steps ${STEPS:-8000} --set env.camera=onboard"
     [doom-oracle]="--env doom --methods lvs --steps ${STEPS:-20000} --set lvs.revisit=oracle"
 )
 for w in "${worlds[@]}"; do
