@@ -56,9 +56,9 @@ behavior:  # Actor-critic learning in imagination.
   clip: 100.0               # Actor and critic gradient norm clip.
 
 lvs:  # Last-visit sampling in imagination.
-  revisit: code             # Same-state test: code (latent argmax codes), distance (latent total variation), oracle (the world's info['revisit_key']; needs lvs.source=replay) or off (no revisits: a plain Q critic).
+  revisit: code             # Same-state test: code (latent argmax codes), distance (latent total variation), embed (cosine distance of the encoder's embeddings of the observations; needs lvs.source=replay), oracle (the world's info['revisit_key']; needs lvs.source=replay) or off (no revisits: a plain Q critic).
   source: replay            # Where the critic's targets come from: replay (replayed real windows, the paper's Algorithm 1 with bootstraps at window ends) or imagination (imagined windows).
-  threshold: 0.0            # code: largest fraction of differing latent groups; distance: largest mean total-variation distance; still the same state.
+  threshold: 0.0            # code: largest fraction of differing latent groups; distance: largest mean total-variation distance; embed: largest cosine distance; still the same state.
   horizon: 10               # Imagination horizon of LVS (the paper's model-based agent: 10); 0 = behavior.horizon.
   starts: 512               # Imagination start states per update, drawn from the B * T posterior states (0 = all); 512 of 1024 keeps an LVS update's cost close to Dreamer's.
   bootstrap_revisit: true   # Count the bootstrap state s_H in revisit detection (a return to s_t at s_H).

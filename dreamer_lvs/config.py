@@ -210,8 +210,9 @@ class LVSConfig:
     revisit: str = _opt(
         "code",
         "Same-state test: code (latent argmax codes), distance (latent total variation), "
-        "oracle (the world's info['revisit_key']; needs lvs.source=replay) or off (no "
-        "revisits: a plain Q critic).",
+        "embed (cosine distance of the encoder's embeddings of the observations; needs "
+        "lvs.source=replay), oracle (the world's info['revisit_key']; needs "
+        "lvs.source=replay) or off (no revisits: a plain Q critic).",
     )
     source: str = _opt(
         "replay",
@@ -221,7 +222,7 @@ class LVSConfig:
     threshold: float = _opt(
         0.0,
         "code: largest fraction of differing latent groups; distance: largest mean "
-        "total-variation distance; still the same state.",
+        "total-variation distance; embed: largest cosine distance; still the same state.",
     )
     horizon: int = _opt(
         10, "Imagination horizon of LVS (the paper's model-based agent: 10); 0 = behavior.horizon."
@@ -277,9 +278,9 @@ class LVSConfig:
 
     def __post_init__(self):
         _require(
-            self.revisit in ("code", "distance", "oracle", "off"),
+            self.revisit in ("code", "distance", "embed", "oracle", "off"),
             "lvs.revisit",
-            "must be code, distance, oracle or off",
+            "must be code, distance, embed, oracle or off",
             self.revisit,
         )
         _require(self.lv_prior >= 0, "lvs.lv_prior", "must be >= 0", self.lv_prior)
@@ -306,9 +307,10 @@ class LVSConfig:
             self.source,
         )
         _require(
-            self.revisit != "oracle" or self.source == "replay",
+            self.revisit not in ("embed", "oracle") or self.source == "replay",
             "lvs.revisit",
-            "oracle keys exist on real steps only: set lvs.source=replay",
+            f"{self.revisit} needs real observations, which imagined steps lack: set "
+            "lvs.source=replay",
             self.revisit,
         )
         _require(0 <= self.threshold <= 1, "lvs.threshold", "must lie in [0, 1]", self.threshold)

@@ -39,17 +39,22 @@ from dreamer_lvs.traps import (
 from dreamer_lvs.world_model import ObsSpec
 
 
-def run_episodes(agent, env, episodes: int, seed: int) -> list[dict[str, Any]]:
-    """Greedy episodes (argmax actions, latent modes) with their per-step records."""
+def run_episodes(agent, env, episodes: int, seed: int, embed: bool = False) -> list[dict[str, Any]]:
+    """Greedy episodes (argmax actions, latent modes) with their per-step records; with
+    ``embed`` also the encoder's embeddings of the observations."""
     spec = ObsSpec.from_space(env.observation_space)
     out = []
     for i in range(episodes):
         obs, info = env.reset(seed=seed + i)
         carry = agent.initial_carry()
         first, rewards, keys, logits = True, [], [info.get("revisit_key")], []
+        seen = []
         start_values = None
         while True:
-            action, _, carry = agent.act(spec.split(obs), first, carry, greedy=True)
+            part = spec.split(obs)
+            if embed:
+                seen.append(part)
+            action, _, carry = agent.act(part, first, carry, greedy=True)
             if first:
                 with torch.no_grad():
                     feat = agent.wm.rssm.feature(carry[0])
@@ -62,8 +67,14 @@ def run_episodes(agent, env, episodes: int, seed: int) -> list[dict[str, Any]]:
             keys.append(info.get("revisit_key"))
             if terminated or truncated:
                 break
+        record = {}
+        if embed:  # (T, E): states s_0 .. s_{T-1}
+            record["embed"] = agent.encode_batch(
+                {k: np.stack([o[k] for o in seen]) for k in seen[0]}
+            )
         out.append(
             {
+                **record,
                 "return": float(sum(rewards)),
                 "length": len(rewards),
                 "terminated": bool(terminated),
@@ -154,7 +165,7 @@ def evaluate(agent, env, episodes: int, seed: int, cfg=None) -> dict[str, Any]:
         "start_values",
         "revisit_precision", "revisit_recall", "revisit_pairs"}``.
     """
-    eps = run_episodes(agent, env, episodes, seed)
+    eps = run_episodes(agent, env, episodes, seed, embed=detector_setting(cfg)[0] == "embed")
     cycles = [
         detect_cycle(e["keys"], e["rewards"], e["truncated"]) is not None
         for e in eps
@@ -196,7 +207,8 @@ def revisit_counts(eps: list[dict[str, Any]], cfg=None) -> PairCounts | None:
         keys = e["keys"][:-1]  # s_0 .. s_{T-1}, the states of the logits
         if None in keys:
             return None
-        counts.add(latent_pairs(e["logits"], mode, threshold, unimix), oracle_pairs(keys))
+        latents = e["embed"] if mode == "embed" else e["logits"]
+        counts.add(latent_pairs(latents, mode, threshold, unimix), oracle_pairs(keys))
     return counts
 
 
@@ -217,6 +229,9 @@ def oracle_pairs(keys: list) -> np.ndarray:
     return same_state(None, "oracle", keys=ids)[..., 0].numpy()
 
 
-def latent_pairs(logits: torch.Tensor, mode: str, threshold: float, unimix: float) -> np.ndarray:
-    """``(T, T)`` bool: the latent detector's "same state" on one episode's ``(T, S, K)`` logits."""
-    return same_state(logits[:, None], mode, threshold, unimix=unimix)[..., 0].numpy()
+def latent_pairs(latents: torch.Tensor, mode: str, threshold: float, unimix: float) -> np.ndarray:
+    """``(T, T)`` bool: the latent detector's "same state" on one episode's latents: its
+    ``(T, S, K)`` logits, or its ``(T, E)`` embeddings for ``embed``."""
+    if mode == "embed":
+        return same_state(None, mode, threshold, embed=latents[:, None])[..., 0].numpy()
+    return same_state(latents[:, None], mode, threshold, unimix=unimix)[..., 0].numpy()

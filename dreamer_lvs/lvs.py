@@ -357,6 +357,10 @@ class LVSBehavior(nn.Module):
                 if "revisit" not in batch:
                     raise ValueError("lvs.revisit=oracle needs a world with info['revisit_key']")
                 same = same_state(None, "oracle", keys=batch["revisit"].T)  # (T, T, B)
+            elif lv.revisit == "embed":
+                parts = (*wm.obs.images, *wm.obs.vectors)
+                embed = wm.encode({k: batch[k] for k in parts})  # (B, T, E)
+                same = same_state(None, "embed", lv.threshold, embed=embed.transpose(0, 1))
             else:
                 logits = post["logits"].transpose(0, 1)  # (T, B, S, K)
                 same = same_state(logits, lv.revisit, lv.threshold, unimix=self.unimix)

@@ -9,11 +9,16 @@ decision is made on the RSSM's stochastic latent (``lvs.revisit``):
   (0: exact code match).
 - ``distance``: the mean total-variation distance between the two states' per-group
   class distributions (0 identical, 1 disjoint) is at most ``lvs.threshold``.
+- ``embed``: the cosine distance between the encoder's embeddings of the two
+  observations (the posterior's input) is at most ``lvs.threshold``. The embedding
+  depends on the frame alone, not on the history the RSSM state carries, so a state seen
+  again after a loop looks the same again; it exists on real (replayed or evaluation)
+  steps only.
 - ``oracle``: the world's ``info["revisit_key"]`` (simulator positions, as the paper did);
   available on real (replayed or evaluation) episodes only.
 - ``off``: never the same (every step is a last visit: LVS becomes a plain Q critic).
 
-Shape legend: L trajectory length, N trajectories, S groups, K classes.
+Shape legend: L trajectory length, N trajectories, S groups, K classes, E embedding.
 """
 
 from __future__ import annotations
@@ -27,8 +32,9 @@ import torch
 
 from dreamer_lvs.networks import unimix_probs
 
-MODES = ("code", "distance", "oracle", "off")
-LATENT_MODES = ("code", "distance")
+MODES = ("code", "distance", "embed", "oracle", "off")
+LATENT_MODES = ("code", "distance", "embed")  # decided by the world model
+REAL_MODES = ("embed", "oracle")  # need real observations or keys: replayed windows only
 DISTANCE_CHUNK = 2**24  # elements of one chunk of the ``distance`` comparison
 
 
@@ -44,16 +50,19 @@ def same_state(
     threshold: float = 0.0,
     keys: torch.Tensor | None = None,
     unimix: float = 0.01,
+    embed: torch.Tensor | None = None,
 ) -> torch.Tensor:
     """Pairwise "same state" decisions along trajectories.
 
     Args:
         logits: ``(L, N, S, K)`` latent logits of the states (``code``, ``distance``).
         mode: one of :data:`MODES`.
-        threshold: largest fraction of differing groups (``code``) or largest mean
-            total-variation distance (``distance``) still called the same state.
+        threshold: largest fraction of differing groups (``code``), largest mean
+            total-variation distance (``distance``) or largest cosine distance
+            (``embed``) still called the same state.
         keys: ``(L, N)`` int64 oracle key ids (``oracle``).
         unimix: the RSSM's uniform mix (``distance`` compares the mixed distributions).
+        embed: ``(L, N, E)`` encoder embeddings of the observations (``embed``).
 
     Returns:
         ``(L, L, N)`` bool, ``[t, i]`` True when state i is judged the same as state t
@@ -63,6 +72,12 @@ def same_state(
         if keys is None:
             raise ValueError("revisit mode 'oracle' needs the world's revisit keys")
         return keys[:, None] == keys[None, :]  # (L, L, N)
+    if mode == "embed":
+        if embed is None:
+            raise ValueError("revisit mode 'embed' needs the observations' embeddings")
+        unit = torch.nn.functional.normalize(embed.float(), dim=-1).transpose(0, 1)  # (N, L, E)
+        cosine = (unit @ unit.transpose(1, 2)).permute(1, 2, 0)  # (L, L, N)
+        return 1.0 - cosine <= threshold + 1e-6
     if logits is None:
         raise ValueError(f"revisit mode '{mode}' needs latent logits")
     L, N = logits.shape[:2]

@@ -23,9 +23,11 @@ from dreamer_lvs.evaluation import latent_pairs, oracle_pairs, run_episodes
 from dreamer_lvs.revisit import PairCounts
 from dreamer_lvs.trainer import build_agent, setup_torch
 
-SETTINGS = [("code", t / 16) for t in (0, 1, 2, 3, 4, 6)] + [
-    ("distance", t) for t in (0.02, 0.05, 0.1, 0.2, 0.3, 0.4)
-]
+SETTINGS = (
+    [("code", t / 16) for t in (0, 1, 2, 3, 4, 6)]
+    + [("distance", t) for t in (0.02, 0.05, 0.1, 0.2, 0.3, 0.4)]
+    + [("embed", t) for t in (0.001, 0.003, 0.01, 0.02, 0.05, 0.1)]
+)
 
 
 def load_agent(run_dir: Path):
@@ -44,14 +46,15 @@ def score(run_dir: Path, sampled: int, greedy: int, seed: int = 123) -> list[dic
     torch.manual_seed(seed)
     act = agent.act
     agent.act = lambda obs, first, carry, greedy=False: act(obs, first, carry, greedy=False)
-    episodes = run_episodes(agent, env, sampled, seed)
+    episodes = run_episodes(agent, env, sampled, seed, embed=True)
     agent.act = act
-    episodes += run_episodes(agent, env, greedy, seed + sampled)
+    episodes += run_episodes(agent, env, greedy, seed + sampled, embed=True)
     rows = []
     for mode, threshold in SETTINGS:
         counts = PairCounts()
         for e in episodes:
-            predicted = latent_pairs(e["logits"], mode, threshold, cfg.model.unimix)
+            latents = e["embed"] if mode == "embed" else e["logits"]
+            predicted = latent_pairs(latents, mode, threshold, cfg.model.unimix)
             counts.add(predicted, oracle_pairs(e["keys"][:-1]))
         rows.append(
             {

@@ -160,6 +160,18 @@ def test_distance_detector():
     assert same_state(logits, "distance", 0.0)[..., 0][0, 0]
 
 
+def test_embed_detector_is_the_cosine_distance_of_the_embeddings():
+    a = torch.tensor([1.0, 0.0])
+    turned = torch.tensor([0.95, (1 - 0.95**2) ** 0.5])  # cosine 0.95 with a: distance 0.05
+    embed = torch.stack([a, 3 * a, turned, torch.tensor([0.0, 1.0])])[:, None]  # (4, 1, 2)
+    same = same_state(None, "embed", 0.04, embed=embed)[..., 0]
+    assert same[0, 1] and same[1, 0]  # the scale of an embedding does not matter
+    assert not same[0, 2] and not same[0, 3] and same.diagonal().all()
+    assert same_state(None, "embed", 0.06, embed=embed)[..., 0][0, 2]
+    with pytest.raises(ValueError, match="embeddings"):
+        same_state(torch.zeros(2, 1, 1, 2), "embed")
+
+
 def test_oracle_detector_and_key_ids():
     assert key_id((1, 2)) == key_id((1, 2)) != key_id((2, 1))
     keys = torch.tensor([[key_id((0, 0))], [key_id((1, 0))], [key_id((0, 0))]])

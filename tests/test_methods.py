@@ -29,6 +29,7 @@ def train(run_cli, logdir, *extra):
         ("lvs", "vector", ["--set", "lvs.revisit=off"]),
         ("lvs", "vector", ["--set", "lvs.revisit=distance", "--set", "lvs.threshold=0.1"]),
         ("lvs", "pixels", ["--set", "lvs.source=replay", "--set", "lvs.revisit=oracle"]),
+        ("lvs", "pixels", ["--set", "lvs.revisit=embed", "--set", "lvs.threshold=0.01"]),
         ("lvs", "vector", ["--set", "lvs.act=actor"]),
         ("lvs", "vector", ["--set", "lvs.source=imagination", "--set", "lvs.act=actor"]),
         ("lvs", "vector", ["--set", "lvs.source=imagination", "--set", "lvs.lv_prior=0"]),
@@ -232,10 +233,11 @@ def test_acting_on_q_trains_no_actor(run_cli, tmp_path, act, trained):
     assert any("loss/actor" in m for m in metrics) == trained
 
 
-def test_oracle_revisits_need_replayed_windows(run_cli, tmp_path):
+@pytest.mark.parametrize("mode", ["oracle", "embed"])
+def test_real_step_revisits_need_replayed_windows(run_cli, tmp_path, mode):
     code, _, err = run_cli(
         ["train", "--env", "cliff", "--method", "lvs", "--logdir", str(tmp_path / "logs"),
-         *TINY, "--set", "lvs.revisit=oracle", "--set", "lvs.source=imagination"]
+         *TINY, "--set", f"lvs.revisit={mode}", "--set", "lvs.source=imagination"]
     )  # fmt: skip
     assert code == 2 and "lvs.source=replay" in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "logs").exists()
@@ -263,5 +265,6 @@ def test_revisit_detector_benchmark_scores_every_setting(run_cli, tmp_path):
         for key in ("precision", "recall"):
             assert r[key] is None or 0.0 <= r[key] <= 1.0
     # a looser threshold never predicts fewer pairs
-    codes = [r["predicted_pairs"] for r in rows if r["mode"] == "code"]
-    assert codes == sorted(codes)
+    for mode in ("code", "embed"):
+        counts = [r["predicted_pairs"] for r in rows if r["mode"] == mode]
+        assert counts == sorted(counts)
