@@ -30,9 +30,9 @@ train:
   eval_every: 2000    # 20 greedy episodes of up to 300 steps: 3.1% of the wall
 
 lvs:
-  revisit: distance    # precision 0.976, recall 0.857 after 3,000 steps; code at 0: 0.921 and
-  threshold: 0.1      # 0.854 (docs/results.md, "Revisit detection on the five worlds")
-                      # On the final greedy policies of seeds 1-2 at 20,000 steps (both in a
-                      # cycle): recall 0.21 and 0.41 (docs/results.md, "ViZDoom")
+  revisit: embed       # the encoder's embeddings of the frames: LVS 1.00 on seeds 0-2 at 20,000
+  threshold: 0.01     # steps; with the latent's distance 0.1 (precision 0.976, recall 0.857
+                      # after 3,000 steps) 1.00, 0.00, 0.00, its recall on the cycles of the
+                      # final greedy policies 0.21 and 0.41 (docs/results.md, "ViZDoom")
   starts: 32          # imagination (lvs.source=imagination) from 32 of the 128 states:
                       # 42.8 ms CPU per update against 66.6 with all 128 (35.2 from replay)
