@@ -140,7 +140,7 @@ class Agent(nn.Module):
             Losses and metrics as floats.
         """
         with self.autocast():
-            losses, metrics, post = self.wm.loss(batch)
+            losses, metrics, post, embed = self.wm.loss(batch)
             assert set(losses) <= set(self.loss_scales), (sorted(losses), sorted(self.loss_scales))
             model_loss = sum(self.loss_scales[k] * v for k, v in losses.items())
         ok = self._step("model", model_loss, self.wm.parameters())
@@ -149,7 +149,7 @@ class Agent(nn.Module):
         with self.autocast():
             if getattr(self.behavior, "uses_replay", False):
                 ac_losses, ac_metrics = self.behavior.loss(
-                    self.wm, start, start_cont, batch=batch, post=post
+                    self.wm, start, start_cont, batch=batch, post=post, embed=embed.detach()
                 )
             else:
                 ac_losses, ac_metrics = self.behavior.loss(self.wm, start, start_cont)

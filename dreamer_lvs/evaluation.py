@@ -48,8 +48,7 @@ def run_episodes(agent, env, episodes: int, seed: int, embed: bool = False) -> l
         obs, info = env.reset(seed=seed + i)
         carry = agent.initial_carry()
         first, rewards, keys, logits = True, [], [info.get("revisit_key")], []
-        seen = []
-        start_values = None
+        seen, start_values = [], None
         while True:
             part = spec.split(obs)
             if embed:
@@ -67,14 +66,8 @@ def run_episodes(agent, env, episodes: int, seed: int, embed: bool = False) -> l
             keys.append(info.get("revisit_key"))
             if terminated or truncated:
                 break
-        record = {}
-        if embed:  # (T, E): states s_0 .. s_{T-1}
-            record["embed"] = agent.encode_batch(
-                {k: np.stack([o[k] for o in seen]) for k in seen[0]}
-            )
         out.append(
             {
-                **record,
                 "return": float(sum(rewards)),
                 "length": len(rewards),
                 "terminated": bool(terminated),
@@ -85,6 +78,10 @@ def run_episodes(agent, env, episodes: int, seed: int, embed: bool = False) -> l
                 "start_values": start_values,
             }
         )
+        if embed:  # (T, E): states s_0 .. s_{T-1}
+            out[-1]["embed"] = agent.encode_batch(
+                {k: np.stack([o[k] for o in seen]) for k in seen[0]}
+            )
     return out
 
 

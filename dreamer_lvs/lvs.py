@@ -274,9 +274,9 @@ class LVSBehavior(nn.Module):
         weight = torch.cumprod(torch.cat([start_cont[None], disc[:-1]], 0), 0)  # (H, N)
         return feat, action, reward, cont, weight.detach(), logits
 
-    uses_replay = True  # loss() also takes the replayed batch and its posterior
+    uses_replay = True  # loss() also takes the replayed batch, its posterior and embeddings
 
-    def loss(self, wm, start: State, start_cont: torch.Tensor, batch=None, post=None):
+    def loss(self, wm, start: State, start_cont: torch.Tensor, batch=None, post=None, embed=None):
         """Actor and critic losses of one update.
 
         ``lvs.source=imagination``: both from imagined windows (:func:`window_targets`).
@@ -285,7 +285,7 @@ class LVSBehavior(nn.Module):
         actor from imagination on the critic's ``Q``.
         """
         if self.lvs.source == "replay":
-            return self._replay_loss(wm, start, start_cont, batch, post)
+            return self._replay_loss(wm, start, start_cont, batch, post, embed)
         feat, action, reward, cont, weight, logits = self.imagine(wm, start, start_cont)
         lv = self.lvs
         hidden = self.critic.hidden(feat[:-1])  # torso of s_0 .. s_{H-1}, with gradients
@@ -347,7 +347,7 @@ class LVSBehavior(nn.Module):
         objective = (dist.probs * adv).sum(-1)  # (H, N)
         return -(weight * (objective + self.cfg.entropy * entropy)).mean(), entropy
 
-    def _replay_loss(self, wm, start, start_cont, batch, post):
+    def _replay_loss(self, wm, start, start_cont, batch, post, embed):
         lv = self.lvs
         feat = wm.rssm.feature(post).detach()  # (B, T, F) posterior features
         B, T = feat.shape[:2]
@@ -357,9 +357,7 @@ class LVSBehavior(nn.Module):
                 if "revisit" not in batch:
                     raise ValueError("lvs.revisit=oracle needs a world with info['revisit_key']")
                 same = same_state(None, "oracle", keys=batch["revisit"].T)  # (T, T, B)
-            elif lv.revisit == "embed":
-                parts = (*wm.obs.images, *wm.obs.vectors)
-                embed = wm.encode({k: batch[k] for k in parts})  # (B, T, E)
+            elif lv.revisit == "embed":  # embed: (B, T, E), the world model's encoding
                 same = same_state(None, "embed", lv.threshold, embed=embed.transpose(0, 1))
             else:
                 logits = post["logits"].transpose(0, 1)  # (T, B, S, K)

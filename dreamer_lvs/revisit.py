@@ -34,7 +34,6 @@ from dreamer_lvs.networks import unimix_probs
 
 MODES = ("code", "distance", "embed", "oracle", "off")
 LATENT_MODES = ("code", "distance", "embed")  # decided by the world model
-REAL_MODES = ("embed", "oracle")  # need real observations or keys: replayed windows only
 DISTANCE_CHUNK = 2**24  # elements of one chunk of the ``distance`` comparison
 
 

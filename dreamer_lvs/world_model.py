@@ -173,7 +173,7 @@ class WorldModel(nn.Module):
         Returns:
             losses: dict of scalar losses (``image``, ``vector``, ``reward``, ``cont``,
                 ``dyn``, ``rep``), metrics: dict of floats tensors, post: posterior
-                states ``(B, T, ...)``.
+                states ``(B, T, ...)``, embed: the observations' embeddings ``(B, T, E)``.
         """
         B, T = batch["is_first"].shape
         obs = {k: batch[k] for k in (*self.obs.images, *self.obs.vectors)}
@@ -212,7 +212,7 @@ class WorldModel(nn.Module):
             prior_cont = self.cont_head(prior_feat).squeeze(-1).float()
             losses["cont_prior"] = F.binary_cross_entropy_with_logits(prior_cont, cont_target)
         metrics = {"kl": kl.mean(), "post_entropy": _entropy(post["logits"], self.cfg.unimix)}
-        return losses, metrics, post
+        return losses, metrics, post, embed
 
 
 def _entropy(logits: torch.Tensor, unimix: float) -> torch.Tensor:

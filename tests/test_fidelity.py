@@ -197,7 +197,7 @@ def test_prior_heads_train_reward_and_continue_on_the_prior_features():
             "is_first": np.array([[1, 0, 0, 0, 0, 0]], bool),
             "is_terminal": np.array([[0, 0, 0, 0, 0, 1]], bool),
         }
-        out, _, _ = agent.wm.loss(to_tensors(batch, torch.device("cpu")))
+        out, *_ = agent.wm.loss(to_tensors(batch, torch.device("cpu")))
         return agent, out
 
     _, plain = losses(0.0)
