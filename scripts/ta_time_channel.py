@@ -54,6 +54,8 @@ def main(argv: list[str]) -> None:
     if cfg.train.method != "ta":
         raise SystemExit(f"{run}: a ta run is needed, this one is {cfg.train.method}")
     mode, threshold, unimix = detector_setting(cfg)
+    if mode == "embed":  # this check reads the posterior's logits: the exact code match
+        mode, threshold = "code", 0.0
     counts = np.zeros((3, len(BINS)))  # true pairs, real hits, zeroed hits
     for e in episodes(agent, env, int(argv[1]) if len(argv) > 1 else 10):
         actual = oracle_pairs(e["keys"])  # (T, T)
