@@ -1,0 +1,92 @@
+seed: 0
+logdir: logs
+env:
+  name: youbot
+  obs: pixels
+  image_size: 32
+  layout: null
+  slip_prob: 0.4
+  horizon: null
+  camera: null
+  control: null
+tabular:
+  lr: 0.05
+  epsilon: 0.3
+  episodes: 3000
+  eval_every: 50
+  eval_episodes: 10
+  final_window: 100
+model:
+  deter: 64
+  hidden: 64
+  stoch: 8
+  classes: 8
+  units: 64
+  mlp_layers: 1
+  cnn_depth: 8
+  bins: 255
+  unimix: 0.01
+  free_nats: 1.0
+  dyn_scale: 0.5
+  rep_scale: 0.1
+  prior_heads: 0.0
+  lr: 0.001
+  eps: 1.0e-08
+  clip: 1000.0
+behavior:
+  horizon: 15
+  discount: 1.0
+  lam: 0.95
+  entropy: 0.0003
+  slowreg: 1.0
+  slow_fraction: 0.02
+  retnorm_decay: 0.99
+  cont_mode: false
+  actor_lr: 0.0001
+  critic_lr: 0.001
+  eps: 1.0e-05
+  clip: 100.0
+lvs:
+  revisit: embed
+  source: replay
+  threshold: 0.001
+  horizon: 10
+  starts: 32
+  bootstrap_revisit: true
+  lv_margin: 0
+  lv_prior: 0.1
+  prior_at: revisit
+  act: q
+  tie: 0.0
+  explore: 0.3
+  explore_final: 0.05
+  explore_steps: 30000
+train:
+  method: lvs
+  size: world
+  steps: 16000
+  prefill: 1000
+  prefill_hold: 1.0
+  batch: 8
+  length: 16
+  train_ratio: 128.0
+  capacity: 1000000
+  recent: 0.0
+  recent_steps: 2000
+  chunk: 1024
+  log_every: 500
+  eval_every: 4000
+  eval_episodes: 10
+  final_window: 100
+  final_episodes: 100
+  solve_at: null
+  confirm_episodes: 100
+  checkpoint_every: 500
+  device: auto
+  precision: auto
+  threads: 1
+  compile: false
+record:
+  every: 1
+  episodes: 1
+  jpeg_quality: 85
