@@ -31,7 +31,9 @@ lvs:
                       # From the onboard camera (env.camera=onboard) set lvs.revisit=embed and
                       # lvs.threshold=0.003: on the final 8,000-step checkpoints code 0 found
                       # 22-49% of the revisits and embed 0.003 98-100%; LVS 5.69 -> 6.00
-                      # (docs/results.md, "youBot from the onboard camera")
+                      # (docs/results.md, "youBot from the onboard camera"). Overhead, embed
+                      # 0.001 at 16,000 steps: 4.71 +- 0.19 (seeds 0-1) against code 0's 4.42
+                      # (seed 0), not separated ("youBot from the overhead camera")
   starts: 32          # imagination (lvs.source=imagination) from 32 of the 128 states:
                       # 42.8 ms CPU per update against 66.6 with all 128 (35.2 from replay)
   explore_final: 0.05 # exploration 0.3 -> 0.05 over the first 30,000 env steps: 3/3 seeds
